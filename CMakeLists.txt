@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+
+# ABI policy (see README "ABI policy"): the project's major version is the ABI
+# major and the SONAME (libskewmag.so.MAJOR). A minor release may add functions,
+# append to the skewmag_get_api table and append fields to struct_size-prefixed
+# structs; anything else that a binary built against an older header could
+# notice needs a new major version.
+project(skewmag VERSION 1.0.0 LANGUAGES C CXX)
+
+option(SKEWMAG_BUILD_TESTS "Build the test suite" ON)
+option(SKEWMAG_BUILD_TOOLS "Build the skewmag command-line tool and examples" ON)
+option(SKEWMAG_WERROR "Treat warnings as errors" ON)
+option(SKEWMAG_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+set(SKEWMAG_WMM_COF "" CACHE FILEPATH "WMM coefficient file to embed in the library (optional)")
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_C_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+include(GNUInstallDirs)
+
+add_library(skewmag_warnings INTERFACE)
+target_compile_options(skewmag_warnings INTERFACE -Wall -Wextra -Wshadow -Wconversion-null
+  $<$<BOOL:${SKEWMAG_WERROR}>:-Werror>)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+add_subdirectory(src)
+if(SKEWMAG_BUILD_TOOLS)
+  add_subdirectory(tools)
+  add_subdirectory(examples)
+endif()
+if(SKEWMAG_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(test)
+endif()

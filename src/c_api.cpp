@@ -1,0 +1,561 @@
+// The only file that speaks C: validates every argument, converts C structs
+// to the engine's C++ types, owns the handle layout, and makes sure no C++
+// exception crosses the boundary.
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+
+#include "fusion/fusion.hpp"
+#include "fusion/mounting.hpp"
+#include "skewmag/skewmag.h"
+
+#if defined(__cpp_exceptions) || defined(__EXCEPTIONS)
+#define SKEWMAG_TRY try
+#define SKEWMAG_CATCH_ALL \
+  catch (...) {           \
+    return SKEWMAG_ERR_INTERNAL; \
+  }
+#else
+#define SKEWMAG_TRY
+#define SKEWMAG_CATCH_ALL
+#endif
+
+using skewmag::Mat3;
+namespace sf = skewmag::fusion;
+
+// The handle: the C++ fusion plus what only the C layer needs.
+struct skewmag_fusion_s {
+  std::uint32_t magic;
+  bool owned;  // made by skewmag_fusion_create
+  sf::Fusion fusion;
+};
+
+namespace {
+
+constexpr std::uint32_t kMagic = 0x534B4D46u;  // "SKMF"
+
+// First released sizes: a struct_size below these is refused.
+constexpr std::size_t kConfigSizeV1 = sizeof(skewmag_fusion_config);
+constexpr std::size_t kCalibrationSizeV1 = sizeof(skewmag_calibration);
+constexpr std::size_t kSampleSizeV1 = sizeof(skewmag_sample_set);
+constexpr std::size_t kOutputSizeV1 = sizeof(skewmag_output);
+
+bool is_finite(double v) { return std::isfinite(v); }
+bool all_finite(const double* v, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) return false;
+  return true;
+}
+
+// A caller's struct of `declared` bytes, of a type whose first release had
+// `v1` bytes and which this library knows as `known` bytes: too small is an
+// error; bytes beyond what we know must be zero (we cannot honour them).
+bool struct_size_ok(const void* p, std::size_t declared, std::size_t v1, std::size_t known) {
+  if (declared < v1) return false;
+  const unsigned char* bytes = static_cast<const unsigned char*>(p);
+  for (std::size_t i = known; i < declared; ++i)
+    if (bytes[i] != 0) return false;
+  return true;
+}
+
+// Copies a caller's growable input struct into a full local one, defaults
+// (already in *full) kept for the fields the caller's header lacks.
+template <typename T>
+void copy_in(const T* caller, T* full) {
+  const std::size_t n = caller->struct_size < sizeof(T) ? caller->struct_size : sizeof(T);
+  std::memcpy(static_cast<void*>(full), caller, n);
+  full->struct_size = sizeof(T);
+}
+
+template <typename T>
+void copy_out(const T& full, T* caller) {
+  const std::uint32_t declared = caller->struct_size;
+  const std::size_t n = declared < sizeof(T) ? declared : sizeof(T);
+  std::memcpy(static_cast<void*>(caller), &full, n);
+  caller->struct_size = declared;
+}
+
+Mat3 mat_from_rowmajor(const double* m) {
+  Mat3 r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = m[i * 3 + j];
+  return r;
+}
+
+skewmag_status check_rotation(const double* m) {
+  if (!all_finite(m, 9)) return SKEWMAG_ERR_NOT_FINITE;
+  return skewmag::is_rotation(mat_from_rowmajor(m)) ? SKEWMAG_OK : SKEWMAG_ERR_NOT_ORTHONORMAL;
+}
+
+skewmag_status read_config(const skewmag_fusion_config* config, sf::Settings* out) {
+  if (!config) return SKEWMAG_ERR_NULL;
+  if (!struct_size_ok(config, config->struct_size, kConfigSizeV1, sizeof(skewmag_fusion_config)))
+    return SKEWMAG_ERR_STRUCT_SIZE;
+  skewmag_fusion_config c;
+  skewmag_fusion_config_default(&c);
+  copy_in(config, &c);
+
+  if (c.method != SKEWMAG_METHOD_RAW && c.method != SKEWMAG_METHOD_KALMAN &&
+      c.method != SKEWMAG_METHOD_CORRELATION)
+    return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (c.scalar != SKEWMAG_SCALAR_DOUBLE && c.scalar != SKEWMAG_SCALAR_FLOAT)
+    return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (c.joint_form != SKEWMAG_JOINT_TEXTBOOK && c.joint_form != SKEWMAG_JOINT_PRINTED)
+    return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (c.reserved0 != 0) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (c.sensor_count < 2 || c.sensor_count > SKEWMAG_MAX_SENSORS) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (c.window < SKEWMAG_WINDOW_MIN || c.window > SKEWMAG_WINDOW_MAX) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (c.raw_sensor >= c.sensor_count) return SKEWMAG_ERR_OUT_OF_RANGE;
+  const double reals[] = {c.epsilon, c.min_std, c.declination_deg, c.kalman_process_noise,
+                          c.kalman_measurement_noise};
+  if (!all_finite(reals, 5)) return SKEWMAG_ERR_NOT_FINITE;
+  if (c.epsilon < 0.0 || c.epsilon > 1.0) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (!(c.min_std > 0.0 && c.min_std < 1.0)) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (c.declination_deg < -180.0 || c.declination_deg > 180.0) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (!(c.kalman_process_noise > 0.0) || !(c.kalman_measurement_noise > 0.0))
+    return SKEWMAG_ERR_OUT_OF_RANGE;
+  for (std::uint32_t k = 0; k < c.sensor_count; ++k) {
+    const skewmag_status st = check_rotation(c.mounting[k]);
+    if (st != SKEWMAG_OK) return st;
+  }
+  if (c.joint_form == SKEWMAG_JOINT_PRINTED && c.sensor_count != 3) return SKEWMAG_ERR_UNSUPPORTED;
+
+  if (out) {
+    sf::Settings s;
+    s.method = c.method == SKEWMAG_METHOD_RAW      ? sf::Method::Raw
+               : c.method == SKEWMAG_METHOD_KALMAN ? sf::Method::Kalman
+                                                   : sf::Method::Correlation;
+    s.use_float = c.scalar == SKEWMAG_SCALAR_FLOAT;
+    s.sensors = static_cast<int>(c.sensor_count);
+    s.window = static_cast<int>(c.window);
+    s.joint_form = c.joint_form == SKEWMAG_JOINT_PRINTED ? sf::JointForm::Printed
+                                                         : sf::JointForm::Textbook;
+    s.epsilon = c.epsilon;
+    s.min_std = c.min_std;
+    s.declination_deg = c.declination_deg;
+    s.raw_sensor = static_cast<int>(c.raw_sensor);
+    s.kalman_process_noise = c.kalman_process_noise;
+    s.kalman_measurement_noise = c.kalman_measurement_noise;
+    for (int k = 0; k < sf::kMaxSensors; ++k)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) s.mounting[k][i][j] = c.mounting[k][i * 3 + j];
+    *out = s;
+  }
+  return SKEWMAG_OK;
+}
+
+void write_config(const sf::Settings& s, skewmag_fusion_config* c) {
+  skewmag_fusion_config_default(c);
+  c->method = s.method == sf::Method::Raw      ? SKEWMAG_METHOD_RAW
+              : s.method == sf::Method::Kalman ? SKEWMAG_METHOD_KALMAN
+                                               : SKEWMAG_METHOD_CORRELATION;
+  c->scalar = s.use_float ? SKEWMAG_SCALAR_FLOAT : SKEWMAG_SCALAR_DOUBLE;
+  c->sensor_count = static_cast<std::uint32_t>(s.sensors);
+  c->window = static_cast<std::uint32_t>(s.window);
+  c->joint_form = s.joint_form == sf::JointForm::Printed ? SKEWMAG_JOINT_PRINTED : SKEWMAG_JOINT_TEXTBOOK;
+  c->epsilon = s.epsilon;
+  c->min_std = s.min_std;
+  c->declination_deg = s.declination_deg;
+  c->raw_sensor = static_cast<std::uint32_t>(s.raw_sensor);
+  c->kalman_process_noise = s.kalman_process_noise;
+  c->kalman_measurement_noise = s.kalman_measurement_noise;
+  for (int k = 0; k < sf::kMaxSensors; ++k)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) c->mounting[k][i * 3 + j] = s.mounting[k][i][j];
+}
+
+// Handle layout in one block: [skewmag_fusion_s | engine | ring].
+struct Layout {
+  std::size_t engine_offset, ring_offset, total, align;
+};
+
+std::size_t align_up(std::size_t v, std::size_t a) { return (v + a - 1) / a * a; }
+
+Layout layout_for(const sf::Settings& s) {
+  const sf::EngineLayout e = sf::Fusion::layout(s);
+  Layout l;
+  l.align = alignof(skewmag_fusion_s) > e.engine_align ? alignof(skewmag_fusion_s) : e.engine_align;
+  l.engine_offset = align_up(sizeof(skewmag_fusion_s), e.engine_align);
+  l.ring_offset = align_up(l.engine_offset + e.engine_size, alignof(double));
+  l.total = l.ring_offset + e.ring_bytes;
+  return l;
+}
+
+bool live(const skewmag_fusion* f) { return f && f->magic == kMagic; }
+
+skewmag_status check_sample(const skewmag_fusion* f, const skewmag_sample_set* in,
+                            skewmag_sample_set* local, const skewmag_sample_set** use) {
+  if (!in) return SKEWMAG_ERR_NULL;
+  if (!struct_size_ok(in, in->struct_size, kSampleSizeV1, sizeof(skewmag_sample_set)))
+    return SKEWMAG_ERR_STRUCT_SIZE;
+  const skewmag_sample_set* s = in;
+  if (in->struct_size != sizeof(skewmag_sample_set)) {
+    std::memset(local, 0, sizeof *local);
+    copy_in(in, local);
+    s = local;
+  }
+  if (s->sensor_count != static_cast<std::uint32_t>(f->fusion.settings().sensors))
+    return SKEWMAG_ERR_SENSOR_COUNT;
+  if (!is_finite(s->t)) return SKEWMAG_ERR_NOT_FINITE;
+  if (s->reserved0 != 0 || s->has_accel > 1) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  constexpr std::uint32_t known_flags =
+      SKEWMAG_SAMPLE_MISSING | SKEWMAG_SAMPLE_OVERFLOW | SKEWMAG_SAMPLE_STALE;
+  for (std::uint32_t k = 0; k < s->sensor_count; ++k)
+    if (s->flags[k] & ~known_flags) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (s->has_accel) {
+    if (!all_finite(s->accel, 3)) return SKEWMAG_ERR_NOT_FINITE;
+    const double a2 = s->accel[0] * s->accel[0] + s->accel[1] * s->accel[1] + s->accel[2] * s->accel[2];
+    if (!(a2 > 1e-12)) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  }
+  *use = s;
+  return SKEWMAG_OK;
+}
+
+bool output_size_ok(const skewmag_output* out) {
+  return struct_size_ok(out, out->struct_size, kOutputSizeV1, sizeof(skewmag_output));
+}
+
+}  // namespace
+
+extern "C" {
+
+uint32_t skewmag_version(void) { return SKEWMAG_VERSION_NUMBER; }
+const char* skewmag_version_string(void) { return SKEWMAG_VERSION_STRING; }
+
+const char* skewmag_strerror(skewmag_status status) {
+  switch (status) {
+#define SKEWMAG_STRERROR_CASE_(name, value, msg) \
+  case SKEWMAG_##name:                           \
+    return msg;
+    SKEWMAG_STATUS_MAP(SKEWMAG_STRERROR_CASE_)
+#undef SKEWMAG_STRERROR_CASE_
+    default:
+      return "unknown status";
+  }
+}
+
+const char* skewmag_status_name(skewmag_status status) {
+  switch (status) {
+#define SKEWMAG_NAME_CASE_(name, value, msg) \
+  case SKEWMAG_##name:                       \
+    return #name;
+    SKEWMAG_STATUS_MAP(SKEWMAG_NAME_CASE_)
+#undef SKEWMAG_NAME_CASE_
+    default:
+      return "UNKNOWN";
+  }
+}
+
+skewmag_status skewmag_mounting_preset_rotations(skewmag_mounting_preset preset, uint32_t n,
+                                                 double rotations[][9]) {
+  SKEWMAG_TRY {
+    if (!rotations) return SKEWMAG_ERR_NULL;
+    skewmag::MountingPreset p;
+    switch (preset) {
+      case SKEWMAG_MOUNTING_PAPER: p = skewmag::MountingPreset::Paper; break;
+      case SKEWMAG_MOUNTING_TETRAHEDRON: p = skewmag::MountingPreset::Tetrahedron; break;
+      case SKEWMAG_MOUNTING_ALIGNED: p = skewmag::MountingPreset::Aligned; break;
+      default: return SKEWMAG_ERR_INVALID_ARGUMENT;
+    }
+    Mat3 r[SKEWMAG_MAX_SENSORS];
+    if (!skewmag::mounting_preset(p, static_cast<int>(n), SKEWMAG_MAX_SENSORS, r))
+      return SKEWMAG_ERR_OUT_OF_RANGE;
+    for (std::uint32_t k = 0; k < n; ++k)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) rotations[k][i * 3 + j] = r[k](i, j);
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_rotation_from_euler(double roll_deg, double pitch_deg, double yaw_deg,
+                                           double rotation[9]) {
+  SKEWMAG_TRY {
+    if (!rotation) return SKEWMAG_ERR_NULL;
+    if (!is_finite(roll_deg) || !is_finite(pitch_deg) || !is_finite(yaw_deg)) return SKEWMAG_ERR_NOT_FINITE;
+    const Mat3 r = skewmag::rotation_from_euler_deg(roll_deg, pitch_deg, yaw_deg);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) rotation[i * 3 + j] = r(i, j);
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_rotation_check(const double rotation[9]) {
+  SKEWMAG_TRY {
+    if (!rotation) return SKEWMAG_ERR_NULL;
+    return check_rotation(rotation);
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_fusion_config_default(skewmag_fusion_config* config) {
+  if (!config) return SKEWMAG_ERR_NULL;
+  std::memset(static_cast<void*>(config), 0, sizeof *config);
+  config->struct_size = sizeof *config;
+  config->method = SKEWMAG_METHOD_CORRELATION;
+  config->scalar = SKEWMAG_SCALAR_DOUBLE;
+  config->sensor_count = 3;
+  config->window = SKEWMAG_WINDOW_PAPER_LONG;
+  config->joint_form = SKEWMAG_JOINT_TEXTBOOK;
+  config->epsilon = 1e-6;
+  config->min_std = 1e-4;
+  config->declination_deg = 0.0;
+  config->raw_sensor = 0;
+  config->kalman_process_noise = 1e-3;
+  config->kalman_measurement_noise = 1e-2;
+  skewmag_mounting_preset_rotations(SKEWMAG_MOUNTING_PAPER, 3, config->mounting);
+  return SKEWMAG_OK;
+}
+
+skewmag_status skewmag_fusion_config_check(const skewmag_fusion_config* config) {
+  SKEWMAG_TRY { return read_config(config, nullptr); }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_calibration_default(skewmag_calibration* calibration) {
+  if (!calibration) return SKEWMAG_ERR_NULL;
+  std::memset(static_cast<void*>(calibration), 0, sizeof *calibration);
+  calibration->struct_size = sizeof *calibration;
+  for (int i = 0; i < 3; ++i) {
+    calibration->soft_iron[i * 4] = 1.0;
+    calibration->misalignment[i * 4] = 1.0;
+  }
+  return SKEWMAG_OK;
+}
+
+skewmag_status skewmag_fusion_size(const skewmag_fusion_config* config, size_t* size,
+                                   size_t* alignment) {
+  SKEWMAG_TRY {
+    if (!size || !alignment) return SKEWMAG_ERR_NULL;
+    sf::Settings s;
+    const skewmag_status st = read_config(config, &s);
+    if (st != SKEWMAG_OK) return st;
+    const Layout l = layout_for(s);
+    *size = l.total;
+    *alignment = l.align;
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_fusion_init(const skewmag_fusion_config* config, void* memory, size_t size,
+                                   skewmag_fusion** fusion) {
+  SKEWMAG_TRY {
+    if (!memory || !fusion) return SKEWMAG_ERR_NULL;
+    sf::Settings s;
+    const skewmag_status st = read_config(config, &s);
+    if (st != SKEWMAG_OK) return st;
+    const Layout l = layout_for(s);
+    if (size < l.total) return SKEWMAG_ERR_BUFFER_TOO_SMALL;
+    if (reinterpret_cast<std::uintptr_t>(memory) % l.align != 0) return SKEWMAG_ERR_ALIGNMENT;
+    unsigned char* base = static_cast<unsigned char*>(memory);
+    skewmag_fusion* f = new (base) skewmag_fusion_s{kMagic, false, sf::Fusion{}};
+    f->fusion.attach(s, base + l.engine_offset, base + l.ring_offset);
+    *fusion = f;
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_fusion_create(const skewmag_fusion_config* config, skewmag_fusion** fusion) {
+  SKEWMAG_TRY {
+    if (!fusion) return SKEWMAG_ERR_NULL;
+    size_t size = 0, align = 0;
+    skewmag_status st = skewmag_fusion_size(config, &size, &align);
+    if (st != SKEWMAG_OK) return st;
+    void* memory = std::aligned_alloc(align, align_up(size, align));
+    if (!memory) return SKEWMAG_ERR_NO_MEMORY;
+    skewmag_fusion* f = nullptr;
+    st = skewmag_fusion_init(config, memory, size, &f);
+    if (st != SKEWMAG_OK) {
+      std::free(memory);
+      return st;
+    }
+    f->owned = true;
+    *fusion = f;
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+void skewmag_fusion_destroy(skewmag_fusion* fusion) {
+  if (!live(fusion) || !fusion->owned) return;
+  fusion->magic = 0;
+  std::free(fusion);
+}
+
+skewmag_status skewmag_fusion_reset(skewmag_fusion* fusion) {
+  SKEWMAG_TRY {
+    if (!live(fusion)) return SKEWMAG_ERR_NULL;
+    fusion->fusion.reset();
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_fusion_set_calibration(skewmag_fusion* fusion, uint32_t sensor,
+                                              const skewmag_calibration* calibration) {
+  SKEWMAG_TRY {
+    if (!live(fusion) || !calibration) return SKEWMAG_ERR_NULL;
+    if (!struct_size_ok(calibration, calibration->struct_size, kCalibrationSizeV1,
+                        sizeof(skewmag_calibration)))
+      return SKEWMAG_ERR_STRUCT_SIZE;
+    skewmag_calibration c;
+    skewmag_calibration_default(&c);
+    copy_in(calibration, &c);
+    if (sensor >= static_cast<std::uint32_t>(fusion->fusion.settings().sensors))
+      return SKEWMAG_ERR_OUT_OF_RANGE;
+    if (c.reserved0 != 0) return SKEWMAG_ERR_INVALID_ARGUMENT;
+    if (!all_finite(c.hard_iron_ut, 3) || !all_finite(c.soft_iron, 9) || !all_finite(c.misalignment, 9))
+      return SKEWMAG_ERR_NOT_FINITE;
+    const Mat3 soft = mat_from_rowmajor(c.soft_iron);
+    // Relative to its own scale, so a µT-per-count matrix is not "singular".
+    const double scale = soft.cwiseAbs().maxCoeff();
+    if (!(scale > 0.0) || std::fabs(soft.determinant()) <= 1e-9 * scale * scale * scale)
+      return SKEWMAG_ERR_SINGULAR;
+    const skewmag_status st = check_rotation(c.misalignment);
+    if (st != SKEWMAG_OK) return st;
+    sf::Calibration cal;
+    for (int i = 0; i < 3; ++i) {
+      cal.hard_iron[i] = c.hard_iron_ut[i];
+      for (int j = 0; j < 3; ++j) {
+        cal.soft_iron[i][j] = c.soft_iron[i * 3 + j];
+        cal.misalignment[i][j] = c.misalignment[i * 3 + j];
+      }
+    }
+    fusion->fusion.set_calibration(static_cast<int>(sensor), cal);
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_fusion_get_config(const skewmag_fusion* fusion, skewmag_fusion_config* config) {
+  SKEWMAG_TRY {
+    if (!live(fusion) || !config) return SKEWMAG_ERR_NULL;
+    if (config->struct_size < kConfigSizeV1) return SKEWMAG_ERR_STRUCT_SIZE;
+    skewmag_fusion_config full;
+    write_config(fusion->fusion.settings(), &full);
+    copy_out(full, config);
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_fusion_update(skewmag_fusion* fusion, const skewmag_sample_set* sample,
+                                     skewmag_output* output) {
+  SKEWMAG_TRY {
+    if (!live(fusion) || !sample) return SKEWMAG_ERR_NULL;
+    if (output && !output_size_ok(output)) return SKEWMAG_ERR_STRUCT_SIZE;
+    skewmag_sample_set local;
+    const skewmag_sample_set* in = nullptr;
+    const skewmag_status st = check_sample(fusion, sample, &local, &in);
+    if (st != SKEWMAG_OK) return st;
+    if (output && output->struct_size == sizeof(skewmag_output)) {
+      fusion->fusion.update(*in, *output);
+    } else {
+      skewmag_output full;
+      fusion->fusion.update(*in, full);
+      if (output) copy_out(full, output);
+    }
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_fusion_update_batch(skewmag_fusion* fusion, const skewmag_sample_set* samples,
+                                           size_t count, skewmag_output* outputs,
+                                           size_t* index_of_error) {
+  SKEWMAG_TRY {
+    if (!live(fusion)) return SKEWMAG_ERR_NULL;
+    if (count == 0) return SKEWMAG_OK;
+    if (!samples) return SKEWMAG_ERR_NULL;
+    const std::size_t in_stride = samples[0].struct_size;
+    const std::size_t out_stride = outputs ? outputs[0].struct_size : 0;
+    const unsigned char* in_base = reinterpret_cast<const unsigned char*>(samples);
+    unsigned char* out_base = reinterpret_cast<unsigned char*>(outputs);
+    if (outputs && !output_size_ok(outputs)) {
+      if (index_of_error) *index_of_error = 0;
+      return SKEWMAG_ERR_STRUCT_SIZE;
+    }
+    // Validate everything first so that an error fuses nothing.
+    for (std::size_t i = 0; i < count; ++i) {
+      const auto* s = reinterpret_cast<const skewmag_sample_set*>(in_base + i * in_stride);
+      skewmag_sample_set local;
+      const skewmag_sample_set* use = nullptr;
+      skewmag_status st = s->struct_size == in_stride ? check_sample(fusion, s, &local, &use)
+                                                      : SKEWMAG_ERR_STRUCT_SIZE;
+      if (st == SKEWMAG_OK && outputs) {
+        const auto* o = reinterpret_cast<const skewmag_output*>(out_base + i * out_stride);
+        if (o->struct_size != out_stride) st = SKEWMAG_ERR_STRUCT_SIZE;
+      }
+      if (st != SKEWMAG_OK) {
+        if (index_of_error) *index_of_error = i;
+        return st;
+      }
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      const auto* s = reinterpret_cast<const skewmag_sample_set*>(in_base + i * in_stride);
+      skewmag_sample_set local;
+      const skewmag_sample_set* use = s;
+      if (in_stride != sizeof(skewmag_sample_set)) {
+        std::memset(&local, 0, sizeof local);
+        copy_in(s, &local);
+        use = &local;
+      }
+      skewmag_output* o = outputs ? reinterpret_cast<skewmag_output*>(out_base + i * out_stride) : nullptr;
+      if (o && out_stride == sizeof(skewmag_output)) {
+        fusion->fusion.update(*use, *o);
+      } else {
+        skewmag_output full;
+        fusion->fusion.update(*use, full);
+        if (o) copy_out(full, o);
+      }
+    }
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+skewmag_status skewmag_fusion_last_output(const skewmag_fusion* fusion, skewmag_output* output) {
+  SKEWMAG_TRY {
+    if (!live(fusion) || !output) return SKEWMAG_ERR_NULL;
+    if (!output_size_ok(output)) return SKEWMAG_ERR_STRUCT_SIZE;
+    copy_out(fusion->fusion.last_output(), output);
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
+static const skewmag_api kApiV1 = {
+    sizeof(skewmag_api),
+    1u,
+    skewmag_version,
+    skewmag_version_string,
+    skewmag_strerror,
+    skewmag_status_name,
+    skewmag_mounting_preset_rotations,
+    skewmag_rotation_from_euler,
+    skewmag_rotation_check,
+    skewmag_fusion_config_default,
+    skewmag_fusion_config_check,
+    skewmag_calibration_default,
+    skewmag_fusion_size,
+    skewmag_fusion_init,
+    skewmag_fusion_create,
+    skewmag_fusion_destroy,
+    skewmag_fusion_reset,
+    skewmag_fusion_set_calibration,
+    skewmag_fusion_get_config,
+    skewmag_fusion_update,
+    skewmag_fusion_update_batch,
+    skewmag_fusion_last_output,
+};
+
+const skewmag_api* skewmag_get_api(uint32_t version) {
+  return version >= 1u && version <= SKEWMAG_API_VERSION ? &kApiV1 : nullptr;
+}
+
+}  // extern "C"

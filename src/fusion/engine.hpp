@@ -1,0 +1,295 @@
+// The fusion engine for N sensors in scalar S: calibration and rotation
+// (Eq. 5, 7), then one of the paper's three methods (Table II): raw, a linear
+// Kalman filter, or the correlation weighting (Eq. 11-15). Fixed size apart
+// from the window ring, which lives in caller memory; never allocates.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include "fusion/heading.hpp"
+#include "fusion/joint_correlation.hpp"
+#include "fusion/settings.hpp"
+#include "fusion/window_stats.hpp"
+#include "skewmag/skewmag.h"
+
+namespace skewmag::fusion {
+
+template <typename S, int N>
+class Engine {
+ public:
+  static std::size_t ring_bytes(const Settings& s) {
+    return s.method == Method::Correlation ? WindowStats<S, N>::ring_bytes(s.window) : 0;
+  }
+
+  void init(const Settings& s, void* ring) {
+    method_ = s.method;
+    printed_ = s.joint_form == JointForm::Printed;
+    epsilon_ = static_cast<S>(s.epsilon);
+    min_var_ = static_cast<S>(s.min_std * s.min_std);
+    declination_deg_ = s.declination_deg;
+    raw_sensor_ = s.raw_sensor;
+    kq_ = static_cast<S>(s.kalman_process_noise);
+    kr_ = static_cast<S>(s.kalman_measurement_noise);
+    if (method_ == Method::Correlation) window_.init(s.window, ring);
+    reset();
+  }
+
+  // Sensor k's platform-frame calibrated field is A·(m - h), with
+  // A = mounting · misalignment · soft_iron (composed in double by the caller).
+  void set_transform(int k, const double (&a)[3][3], const double (&h)[3]) {
+    for (int i = 0; i < 3; ++i) {
+      h_[k][i] = static_cast<S>(h[i]);
+      for (int j = 0; j < 3; ++j) a_[k][i][j] = static_cast<S>(a[i][j]);
+    }
+  }
+
+  void reset() {
+    if (method_ == Method::Correlation) window_.reset();
+    kalman_ready_ = false;
+    last_heading_ = 0.0;
+    last_magnetic_heading_ = 0.0;
+  }
+
+  // `in` is validated by the caller (sensor count, finite t and accel).
+  void update(const skewmag_sample_set& in, skewmag_output& out) {
+    std::memset(&out, 0, sizeof out);
+    out.struct_size = sizeof out;
+    out.t = in.t;
+
+    // Eq. 5: calibrate, rotate to the platform frame, normalise.
+    S u[N][3];
+    S norm[N];
+    std::uint8_t valid = 0;
+    for (int k = 0; k < N; ++k) {
+      norm[k] = S(0);
+      for (int a = 0; a < 3; ++a) u[k][a] = S(0);
+      if (in.flags[k] != 0) continue;
+      const double* m = in.field_ut[k];
+      if (!(std::isfinite(m[0]) && std::isfinite(m[1]) && std::isfinite(m[2]))) continue;
+      const double m2 = m[0] * m[0] + m[1] * m[1] + m[2] * m[2];
+      if (!(m2 > 0.0) || m2 > SKEWMAG_FIELD_LIMIT_UT * SKEWMAG_FIELD_LIMIT_UT) continue;
+      S d[3], p[3];
+      for (int i = 0; i < 3; ++i) d[i] = static_cast<S>(m[i]) - h_[k][i];
+      for (int i = 0; i < 3; ++i) p[i] = a_[k][i][0] * d[0] + a_[k][i][1] * d[1] + a_[k][i][2] * d[2];
+      const S n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+      if (!(n > S(0)) || !std::isfinite(n)) continue;
+      for (int i = 0; i < 3; ++i) u[k][i] = p[i] / n;
+      norm[k] = n;
+      valid = static_cast<std::uint8_t>(valid | (1u << k));
+    }
+    out.valid_mask = valid;
+    if (valid != static_cast<std::uint8_t>((1u << N) - 1u)) out.status |= SKEWMAG_OUT_SENSOR_DROPPED;
+
+    S f[3] = {S(0), S(0), S(0)};
+    std::uint8_t used = 0;
+    switch (method_) {
+      case Method::Raw: used = fuse_raw(u, valid, f, out); break;
+      case Method::Kalman: used = fuse_kalman(u, valid, f, out); break;
+      case Method::Correlation: used = fuse_correlation(u, valid, f, out); break;
+    }
+    out.used_mask = used;
+    if (valid == 0) out.status |= SKEWMAG_OUT_NO_VALID_SENSOR;
+
+    S mean_norm = S(0);
+    int n_used = 0;
+    for (int k = 0; k < N; ++k)
+      if (used & (1u << k)) {
+        mean_norm += norm[k];
+        ++n_used;
+      }
+    if (n_used > 0) mean_norm /= static_cast<S>(n_used);
+    const S fn = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    for (int a = 0; a < 3; ++a) {
+      out.direction[a] = static_cast<double>(f[a]);
+      out.field_ut[a] = fn > S(0) ? static_cast<double>(f[a] / fn * mean_norm) : 0.0;
+    }
+
+    S acc[3];
+    const S* accel = nullptr;
+    if (in.has_accel) {
+      for (int a = 0; a < 3; ++a) acc[a] = static_cast<S>(in.accel[a]);
+      accel = acc;
+      out.status |= SKEWMAG_OUT_TILT_COMPENSATED;
+    }
+    double mag = 0.0;
+    if (used != 0 && magnetic_heading_deg(f, accel, &mag)) {
+      last_magnetic_heading_ = mag;
+      last_heading_ = wrap_deg(mag + declination_deg_);
+      out.status |= SKEWMAG_OUT_HEADING_VALID;
+    } else {
+      out.status |= SKEWMAG_OUT_HEADING_HELD;
+    }
+    out.magnetic_heading_deg = last_magnetic_heading_;
+    out.heading_deg = last_heading_;
+  }
+
+ private:
+  static void equal_weights(std::uint8_t mask, int axis, skewmag_output& out) {
+    int count = 0;
+    for (int k = 0; k < N; ++k) count += (mask >> k) & 1;
+    for (int k = 0; k < N; ++k)
+      out.weights[k][axis] = (mask & (1u << k)) ? 1.0 / count : 0.0;
+  }
+
+  std::uint8_t fuse_raw(const S (&u)[N][3], std::uint8_t valid, S (&f)[3], skewmag_output& out) {
+    if (!(valid & (1u << raw_sensor_))) return 0;
+    for (int a = 0; a < 3; ++a) {
+      f[a] = u[raw_sensor_][a];
+      out.weights[raw_sensor_][a] = 1.0;
+    }
+    return static_cast<std::uint8_t>(1u << raw_sensor_);
+  }
+
+  // Field direction as a random walk, each valid sensor's normalised vector a
+  // direct measurement of it (H = I, R = r·I); P stays r-scaled isotropic, so
+  // the 3×3 filter is three identical scalar filters updated sensor by sensor.
+  std::uint8_t fuse_kalman(const S (&u)[N][3], std::uint8_t valid, S (&f)[3], skewmag_output& out) {
+    if (valid == 0) {
+      if (kalman_ready_) kp_ += kq_;
+      return 0;
+    }
+    S gain[N] = {};
+    if (!kalman_ready_) {
+      int count = 0;
+      for (int a = 0; a < 3; ++a) kx_[a] = S(0);
+      for (int k = 0; k < N; ++k)
+        if (valid & (1u << k)) {
+          for (int a = 0; a < 3; ++a) kx_[a] += u[k][a];
+          ++count;
+        }
+      for (int a = 0; a < 3; ++a) kx_[a] /= static_cast<S>(count);
+      kp_ = kr_ / static_cast<S>(count);
+      kalman_ready_ = true;
+      for (int k = 0; k < N; ++k) gain[k] = (valid & (1u << k)) ? S(1) / count : S(0);
+    } else {
+      kp_ += kq_;
+      // Sequential updates; sensor k's share of the estimate is its gain times
+      // the (1 - K) of every later update.
+      for (int k = 0; k < N; ++k) {
+        if (!(valid & (1u << k))) continue;
+        const S kg = kp_ / (kp_ + kr_);
+        for (int a = 0; a < 3; ++a) kx_[a] += kg * (u[k][a] - kx_[a]);
+        kp_ = (S(1) - kg) * kp_;
+        for (int j = 0; j < k; ++j) gain[j] *= (S(1) - kg);
+        gain[k] = kg;
+      }
+    }
+    S total = S(0);
+    for (int k = 0; k < N; ++k) total += gain[k];
+    for (int k = 0; k < N; ++k)
+      for (int a = 0; a < 3; ++a)
+        out.weights[k][a] = total > S(0) ? static_cast<double>(gain[k] / total) : 0.0;
+    for (int a = 0; a < 3; ++a) f[a] = kx_[a];
+    return valid;
+  }
+
+  std::uint8_t fuse_correlation(const S (&u)[N][3], std::uint8_t valid, S (&f)[3],
+                                skewmag_output& out) {
+    window_.push(u, valid);
+    if (valid == 0) return 0;
+    std::uint8_t ready = 0;
+    int n_ready = 0;
+    for (int k = 0; k < N; ++k)
+      if ((valid & (1u << k)) && window_.ready(k)) {
+        ready = static_cast<std::uint8_t>(ready | (1u << k));
+        ++n_ready;
+      }
+    if (n_ready < 2) {
+      // Not enough history for correlation: plain mean of the valid sensors.
+      out.status |= SKEWMAG_OUT_WINDOW_FILLING;
+      for (int a = 0; a < 3; ++a) {
+        equal_weights(valid, a, out);
+        for (int k = 0; k < N; ++k) f[a] += static_cast<S>(out.weights[k][a]) * u[k][a];
+      }
+      return valid;
+    }
+
+    const S flat_limit = min_var_ * static_cast<S>(window_.window());
+    for (int a = 0; a < 3; ++a) {
+      // Pearson r (Eq. 15) for every pair of ready sensors on this axis.
+      S var[N];
+      bool flat[N];
+      bool all_flat = true;
+      for (int k = 0; k < N; ++k) {
+        var[k] = (ready & (1u << k)) ? window_.comoment(a, k, k) : S(0);
+        flat[k] = !(var[k] >= flat_limit);
+        if ((ready & (1u << k)) && !flat[k]) all_flat = false;
+      }
+      if (all_flat) {
+        out.status |= SKEWMAG_OUT_AXIS_QUIET_X << a;
+        equal_weights(ready, a, out);
+        for (int k = 0; k < N; ++k) f[a] += static_cast<S>(out.weights[k][a]) * u[k][a];
+        continue;
+      }
+      S r[N][N];
+      for (int i = 0; i < N; ++i) {
+        r[i][i] = S(1);
+        for (int j = i + 1; j < N; ++j) {
+          S rij = S(0);
+          if ((ready & (1u << i)) && (ready & (1u << j)))
+            rij = pearson(window_.comoment(a, i, j), var[i], var[j], flat[i] || flat[j]);
+          r[i][j] = r[j][i] = rij;
+        }
+      }
+      // Joint correlation of each ready sensor with the other ready sensors
+      // (Eq. 14), its absolute value the weight ω (Eq. 12).
+      S omega[N];
+      S total = S(0);
+      for (int k = 0; k < N; ++k) {
+        omega[k] = S(0);
+        if (!(ready & (1u << k))) continue;
+        omega[k] = joint(r, ready, n_ready, k);
+        total += omega[k];
+        out.joint_correlation[k][a] = static_cast<double>(omega[k]);
+      }
+      // Eq. 11 and 13: weights normalised over the sensors on this axis.
+      if (!(total > S(1e-12))) {
+        equal_weights(ready, a, out);
+      } else {
+        for (int k = 0; k < N; ++k) out.weights[k][a] = static_cast<double>(omega[k] / total);
+      }
+      // Eq. 7: the fused (normalised) field.
+      for (int k = 0; k < N; ++k)
+        if (ready & (1u << k)) f[a] += static_cast<S>(out.weights[k][a]) * u[k][a];
+    }
+    return ready;
+  }
+
+  S joint(const S (&r)[N][N], std::uint8_t ready, int n_ready, int k) const {
+    constexpr int M = N > 1 ? N - 1 : 1;
+    int others[M];
+    int m = 0;
+    for (int j = 0; j < N; ++j)
+      if (j != k && (ready & (1u << j))) others[m++] = j;
+    (void)n_ready;
+    if (m == 2) return joint_correlation_pair(r[k][others[0]], r[k][others[1]],
+                                              r[others[0]][others[1]], epsilon_, printed_);
+    S rv[M];
+    S rm[M][M];
+    for (int i = 0; i < m; ++i) {
+      rv[i] = r[k][others[i]];
+      for (int j = 0; j < m; ++j) rm[i][j] = r[others[i]][others[j]];
+    }
+    return joint_correlation_ridge<S, M>(rv, rm, m, epsilon_);
+  }
+
+  S a_[N][3][3];
+  S h_[N][3];
+  WindowStats<S, N> window_;
+  Method method_ = Method::Correlation;
+  bool printed_ = false;
+  S epsilon_ = S(0);
+  S min_var_ = S(0);
+  double declination_deg_ = 0.0;
+  int raw_sensor_ = 0;
+  S kq_ = S(0), kr_ = S(0);
+  S kx_[3] = {};
+  S kp_ = S(0);
+  bool kalman_ready_ = false;
+  double last_heading_ = 0.0;
+  double last_magnetic_heading_ = 0.0;
+};
+
+}  // namespace skewmag::fusion

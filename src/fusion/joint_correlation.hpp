@@ -1,0 +1,70 @@
+// Pearson correlation (Eq. 15) and the joint correlation of one axis with the
+// matching axes of the other sensors (Eq. 14, and its n-sensor form).
+#pragma once
+
+#include <cmath>
+
+namespace skewmag::fusion {
+
+// Eq. 15 from centred co-moments; 0 when either series is flat (undefined),
+// clamped to [-1, 1] against rounding.
+template <typename S>
+S pearson(S cxy, S cxx, S cyy, bool flat) {
+  if (flat) return S(0);
+  const S denom = std::sqrt(cxx * cyy);
+  if (!(denom > S(0))) return S(0);
+  S r = cxy / denom;
+  if (r > S(1)) r = S(1);
+  if (r < S(-1)) r = S(-1);
+  return r;
+}
+
+// Eq. 14 for exactly two other sensors a, b:
+//   ρ² = (r_ηa² + r_ηb² ∓ 2·r_ηa·r_ηb·r_ab) / (1 - r_ab² + ε).
+// textbook (the multiple-correlation coefficient) uses '-', printed uses '+'.
+// Both numerators are >= (|r_ηa| - |r_ηb|)² >= 0, so the root is real.
+template <typename S>
+S joint_correlation_pair(S r_ea, S r_eb, S r_ab, S epsilon, bool printed) {
+  const S cross = S(2) * r_ea * r_eb * r_ab;
+  S num = r_ea * r_ea + r_eb * r_eb + (printed ? cross : -cross);
+  if (num < S(0)) num = S(0);  // rounding only
+  const S den = (S(1) - r_ab * r_ab) + epsilon;
+  return std::sqrt(num / den);
+}
+
+// n-sensor form: ρ² = rᵀ (R + εI)⁻¹ r, r the correlations of η with the m
+// other sensors, R their m×m correlation matrix (unit diagonal). For m = 2 we
+// use joint_correlation_pair instead (the paper's formula). Cholesky on a
+// fixed-size array: R + εI is positive definite for ε > 0 when R is a
+// correlation matrix of one window; should rounding break that, the pivot
+// guard returns the best bound we have, max |r_i|.
+template <typename S, int M>
+S joint_correlation_ridge(const S (&r)[M], const S (&R)[M][M], int m, S epsilon) {
+  S L[M][M];
+  S y[M];
+  S maxabs = S(0);
+  for (int i = 0; i < m; ++i) maxabs = std::fabs(r[i]) > maxabs ? std::fabs(r[i]) : maxabs;
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      S s = R[i][j] + (i == j ? epsilon : S(0));
+      for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k];
+      if (i == j) {
+        if (!(s > S(0))) return maxabs;
+        L[i][i] = std::sqrt(s);
+      } else {
+        L[i][j] = s / L[j][j];
+      }
+    }
+  }
+  // ρ² = |L⁻¹ r|²
+  S q = S(0);
+  for (int i = 0; i < m; ++i) {
+    S s = r[i];
+    for (int k = 0; k < i; ++k) s -= L[i][k] * y[k];
+    y[i] = s / L[i][i];
+    q += y[i] * y[i];
+  }
+  return std::sqrt(q);
+}
+
+}  // namespace skewmag::fusion

@@ -1,0 +1,1 @@
+# tools: the skewmag command-line tool (issue 3)
