@@ -1,7 +1,7 @@
 # One object library compiled once (PIC) feeds both the shared and the static
 # library. Each folder below adds its sources to it, in the order of the data
 # flow: driver -> io -> calibration -> fusion -> geomag; sim is tooling.
-add_library(skewmag_objects OBJECT c_api.cpp)
+add_library(skewmag_objects OBJECT c_api/fusion_api.cpp c_api/api_table.cpp)
 set_target_properties(skewmag_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(skewmag_objects
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -9,7 +9,11 @@ target_include_directories(skewmag_objects
 target_compile_definitions(skewmag_objects PRIVATE SKEWMAG_BUILDING)
 target_link_libraries(skewmag_objects PUBLIC Eigen3::Eigen PRIVATE skewmag_warnings)
 
+add_subdirectory(driver)
+add_subdirectory(io)
+add_subdirectory(calibration)
 add_subdirectory(fusion)
+add_subdirectory(geomag)
 
 add_library(skewmag SHARED $<TARGET_OBJECTS:skewmag_objects>)
 add_library(skewmag::skewmag ALIAS skewmag)
@@ -38,6 +42,10 @@ target_link_libraries(skewmag_static PUBLIC $<BUILD_INTERFACE:Eigen3::Eigen>)
 add_library(skewmag_internal INTERFACE)
 target_include_directories(skewmag_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(skewmag_internal INTERFACE skewmag_static Eigen3::Eigen)
+
+# The physics simulator: C++ tooling for the CLI and the tests (not exported
+# by the C ABI). src/sim/CMakeLists.txt defines skewmag_sim when it has sources.
+add_subdirectory(sim)
 
 include(CMakePackageConfigHelpers)
 install(TARGETS skewmag skewmag_static EXPORT skewmagTargets

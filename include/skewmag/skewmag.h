@@ -459,4 +459,10 @@ SKEWMAG_API const skewmag_api *skewmag_get_api(uint32_t version);
 } /* extern "C" */
 #endif
 
+/* ------------------------------------------------------------------------ */
+/* Capabilities beyond the fusion, in data-flow order (each header can also  */
+/* be included on its own).                                                  */
+/* ------------------------------------------------------------------------ */
+/* capability headers */
+
 #endif /* SKEWMAG_SKEWMAG_H */

@@ -1,6 +1,5 @@
-// The only file that speaks C: validates every argument, converts C structs
-// to the engine's C++ types, owns the handle layout, and makes sure no C++
-// exception crosses the boundary.
+// C API of the fusion: validates every argument, converts the C structs to
+// the engine's C++ types and owns the handle layout.
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -11,16 +10,7 @@
 #include "fusion/mounting.hpp"
 #include "skewmag/skewmag.h"
 
-#if defined(__cpp_exceptions) || defined(__EXCEPTIONS)
-#define SKEWMAG_TRY try
-#define SKEWMAG_CATCH_ALL \
-  catch (...) {           \
-    return SKEWMAG_ERR_INTERNAL; \
-  }
-#else
-#define SKEWMAG_TRY
-#define SKEWMAG_CATCH_ALL
-#endif
+#include "c_api/c_api_util.hpp"
 
 using skewmag::Mat3;
 namespace sf = skewmag::fusion;
@@ -36,46 +26,13 @@ namespace {
 
 constexpr std::uint32_t kMagic = 0x534B4D46u;  // "SKMF"
 
+using namespace skewmag::capi;
+
 // First released sizes: a struct_size below these is refused.
 constexpr std::size_t kConfigSizeV1 = sizeof(skewmag_fusion_config);
 constexpr std::size_t kCalibrationSizeV1 = sizeof(skewmag_calibration);
 constexpr std::size_t kSampleSizeV1 = sizeof(skewmag_sample_set);
 constexpr std::size_t kOutputSizeV1 = sizeof(skewmag_output);
-
-bool is_finite(double v) { return std::isfinite(v); }
-bool all_finite(const double* v, int n) {
-  for (int i = 0; i < n; ++i)
-    if (!std::isfinite(v[i])) return false;
-  return true;
-}
-
-// A caller's struct of `declared` bytes, of a type whose first release had
-// `v1` bytes and which this library knows as `known` bytes: too small is an
-// error; bytes beyond what we know must be zero (we cannot honour them).
-bool struct_size_ok(const void* p, std::size_t declared, std::size_t v1, std::size_t known) {
-  if (declared < v1) return false;
-  const unsigned char* bytes = static_cast<const unsigned char*>(p);
-  for (std::size_t i = known; i < declared; ++i)
-    if (bytes[i] != 0) return false;
-  return true;
-}
-
-// Copies a caller's growable input struct into a full local one, defaults
-// (already in *full) kept for the fields the caller's header lacks.
-template <typename T>
-void copy_in(const T* caller, T* full) {
-  const std::size_t n = caller->struct_size < sizeof(T) ? caller->struct_size : sizeof(T);
-  std::memcpy(static_cast<void*>(full), caller, n);
-  full->struct_size = sizeof(T);
-}
-
-template <typename T>
-void copy_out(const T& full, T* caller) {
-  const std::uint32_t declared = caller->struct_size;
-  const std::size_t n = declared < sizeof(T) ? declared : sizeof(T);
-  std::memcpy(static_cast<void*>(caller), &full, n);
-  caller->struct_size = declared;
-}
 
 Mat3 mat_from_rowmajor(const double* m) {
   Mat3 r;
@@ -527,35 +484,6 @@ skewmag_status skewmag_fusion_last_output(const skewmag_fusion* fusion, skewmag_
     return SKEWMAG_OK;
   }
   SKEWMAG_CATCH_ALL
-}
-
-static const skewmag_api kApiV1 = {
-    sizeof(skewmag_api),
-    1u,
-    skewmag_version,
-    skewmag_version_string,
-    skewmag_strerror,
-    skewmag_status_name,
-    skewmag_mounting_preset_rotations,
-    skewmag_rotation_from_euler,
-    skewmag_rotation_check,
-    skewmag_fusion_config_default,
-    skewmag_fusion_config_check,
-    skewmag_calibration_default,
-    skewmag_fusion_size,
-    skewmag_fusion_init,
-    skewmag_fusion_create,
-    skewmag_fusion_destroy,
-    skewmag_fusion_reset,
-    skewmag_fusion_set_calibration,
-    skewmag_fusion_get_config,
-    skewmag_fusion_update,
-    skewmag_fusion_update_batch,
-    skewmag_fusion_last_output,
-};
-
-const skewmag_api* skewmag_get_api(uint32_t version) {
-  return version >= 1u && version <= SKEWMAG_API_VERSION ? &kApiV1 : nullptr;
 }
 
 }  // extern "C"

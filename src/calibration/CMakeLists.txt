@@ -1,0 +1,1 @@
+# sources of src/calibration (see src/CMakeLists.txt)

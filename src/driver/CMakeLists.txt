@@ -1,0 +1,1 @@
+# sources of src/driver (see src/CMakeLists.txt)

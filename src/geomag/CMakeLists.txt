@@ -1,0 +1,1 @@
+# sources of src/geomag (see src/CMakeLists.txt)

@@ -1,0 +1,1 @@
+# sources of src/sim (see src/CMakeLists.txt)
