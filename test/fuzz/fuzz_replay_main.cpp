@@ -1,0 +1,32 @@
+// Replays a corpus through a fuzz target without libFuzzer, so the corpus
+// runs as a normal test in every build (sanitized builds included).
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <vector>
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: %s CORPUS_DIR\n", argv[0]);
+    return 2;
+  }
+  std::size_t runs = 0;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(argv[1], ec)) {
+    if (!entry.is_regular_file()) continue;
+    std::ifstream in(entry.path(), std::ios::binary);
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    LLVMFuzzerTestOneInput(bytes.data(), bytes.size());
+    ++runs;
+  }
+  if (ec || runs == 0) {
+    std::fprintf(stderr, "no corpus files under %s\n", argv[1]);
+    return 1;
+  }
+  std::printf("replayed %zu corpus files\n", runs);
+  return 0;
+}
