@@ -3,19 +3,28 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 namespace skewmag::fusion {
 
+// |r| closer to 1 than this is ±1 up to rounding. Snapping makes the exactly
+// degenerate windows (λ = 2 always gives r = ±1) give exact, reproducible
+// weights instead of ratios of rounding residues.
+template <typename S>
+constexpr S pearson_snap() {
+  return S(64) * std::numeric_limits<S>::epsilon();
+}
+
 // Eq. 15 from centred co-moments; 0 when either series is flat (undefined),
-// clamped to [-1, 1] against rounding.
+// snapped to ±1 within pearson_snap and so kept inside [-1, 1].
 template <typename S>
 S pearson(S cxy, S cxx, S cyy, bool flat) {
   if (flat) return S(0);
   const S denom = std::sqrt(cxx * cyy);
   if (!(denom > S(0))) return S(0);
-  S r = cxy / denom;
-  if (r > S(1)) r = S(1);
-  if (r < S(-1)) r = S(-1);
+  const S r = cxy / denom;
+  if (r > S(1) - pearson_snap<S>()) return S(1);
+  if (r < pearson_snap<S>() - S(1)) return S(-1);
   return r;
 }
 

@@ -1,14 +1,29 @@
-// Sliding-window first and second moments of the 3·N normalised axis series,
-// O(1) per sample whatever the window length λ is.
+// Sliding-window means and centred co-moments of the 3·N normalised axis
+// series, O(1) per sample whatever the window length λ is.
 //
-// Running sums over a ring buffer drift: every add/subtract pair rounds. We
-// bound the drift by keeping a second, "fresh" accumulator that only ever adds
-// and restarts every λ samples; when it has seen exactly λ samples it holds
-// the window's sums without a single subtraction and replaces the running one.
-// So the running sums are never more than λ add/subtract pairs away from an
-// exact sum, however long the stream. Each accumulator also subtracts an
-// anchor (a recent sample) before summing, so the sums of squares do not
-// cancel catastrophically when the window's variance is small.
+// Centred updates (Welford, extended to a sliding window): replacing the
+// oldest sample o by the new one v, with d = v - o and μ' = μ + d/λ,
+//     C'_ij = C_ij + d_i·(v_j - μ'_j) + (o_i - μ_i)·d_j,
+// which costs what raw running sums cost but rounds relative to the window's
+// own spread, not to the field's magnitude, so r stays accurate to a few ulps
+// even when the window's variance is tiny.
+//
+// Drift: every replace rounds. A second, "fresh" accumulator only ever adds
+// (plain Welford) and restarts every λ samples; when it has seen exactly λ
+// samples it holds the current window without a single downdate and replaces
+// the running one. The running statistics are therefore never more than λ
+// updates away from a freshly computed state, however long the stream.
+//
+// Tiny windows (λ <= kExactWindow) are recomputed two-pass from the ring at
+// every sample instead: an incremental update rounds relative to the
+// previous window's spread, and with two or three samples the new spread can
+// be orders of magnitude smaller (λ = 2 makes every r exactly ±1, which only
+// an exact computation reproduces). The cost is bounded by kExactWindow, so it
+// is still O(1).
+//
+// An invalid sample is stored as the sensor's last valid value, so the ring
+// always has a value; a sensor is "ready" (its statistics meaningful) only once
+// λ valid samples in a row have pushed every stand-in out of the window.
 #pragma once
 
 #include <cstdint>
@@ -20,114 +35,142 @@ template <typename S, int N>
 class WindowStats {
  public:
   static constexpr int kPairs = N * (N + 1) / 2;
+  static constexpr int kExactWindow = 4;
   static constexpr int pair_index(int i, int j) {  // i <= j
     return i * N - i * (i - 1) / 2 + (j - i);
   }
-  // Caller memory for the ring: values then one validity byte per slot.
+  // Caller memory for the ring of λ·N·3 values.
   static constexpr std::size_t ring_bytes(int window) {
-    return static_cast<std::size_t>(window) * (N * 3 * sizeof(S) + 1);
+    return static_cast<std::size_t>(window) * N * 3 * sizeof(S);
   }
 
   void init(int window, void* ring) {
     window_ = window;
     values_ = static_cast<S*>(ring);
-    valid_ = reinterpret_cast<std::uint8_t*>(values_ + static_cast<std::size_t>(window) * N * 3);
     reset();
   }
 
   void reset() {
     head_ = 0;
     count_ = 0;
-    fresh_count_ = 0;
-    clear(running_);
-    clear(fresh_);
+    std::memset(&running_, 0, sizeof running_);
+    std::memset(&fresh_, 0, sizeof fresh_);
+    std::memset(last_valid_, 0, sizeof last_valid_);
     for (int k = 0; k < N; ++k) dirty_[k] = window_;
-    std::memset(valid_, 0, static_cast<std::size_t>(window_));
   }
 
   // u[k][a]: normalised platform-frame axis value; bit k of valid_mask says
-  // whether sensor k has a sample in this set (invalid entries are ignored).
+  // whether sensor k has a sample in this set.
   void push(const S (&u)[N][3], std::uint8_t valid_mask) {
-    S* slot = values_ + static_cast<std::size_t>(head_) * N * 3;
-    if (count_ == window_) remove(running_, slot, valid_[head_]);
-    if (fresh_count_ == 0) set_anchor(fresh_, u, valid_mask);
-    if (count_ == 0) set_anchor(running_, u, valid_mask);
-    add(running_, u, valid_mask);
-    add(fresh_, u, valid_mask);
+    S v[3][N];
     for (int k = 0; k < N; ++k) {
-      for (int a = 0; a < 3; ++a) slot[k * 3 + a] = u[k][a];
-      if (valid_mask & (1u << k)) {
+      const bool ok = valid_mask & (1u << k);
+      for (int a = 0; a < 3; ++a) {
+        if (ok) last_valid_[a][k] = u[k][a];
+        v[a][k] = last_valid_[a][k];
+      }
+      if (ok) {
         if (dirty_[k] > 0) --dirty_[k];
       } else {
         dirty_[k] = window_;
       }
     }
-    valid_[head_] = valid_mask;
+    S* slot = values_ + static_cast<std::size_t>(head_) * N * 3;
+    if (count_ == window_) {
+      replace(running_, slot, v);
+    } else {
+      add(running_, v);
+    }
+    add(fresh_, v);
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < N; ++k) slot[a * N + k] = v[a][k];
     head_ = head_ + 1 == window_ ? 0 : head_ + 1;
     if (count_ < window_) ++count_;
-    if (++fresh_count_ == window_) {
+    if (fresh_.n == window_) {
       running_ = fresh_;
-      fresh_count_ = 0;
-      clear_sums(fresh_);
+      std::memset(&fresh_, 0, sizeof fresh_);
     }
+    if (window_ <= kExactWindow && count_ == window_) recompute(running_);
   }
 
   // Sensor k has λ valid samples in the window.
   bool ready(int k) const { return dirty_[k] == 0; }
   int window() const { return window_; }
 
-  // Centred co-moment Σ(x_i - x̄_i)(x_j - x̄_j) over the window on axis a.
-  // Only meaningful when both sensors are ready.
+  // Centred co-moment Σ(x_i - x̄_i)(x_j - x̄_j) over the window on axis a;
+  // meaningful when both sensors are ready.
   S comoment(int a, int i, int j) const {
-    const int lo = i < j ? i : j, hi = i < j ? j : i;
-    const S si = running_.sum[a][lo], sj = running_.sum[a][hi];
-    return running_.prod[a][pair_index(lo, hi)] - si * sj / static_cast<S>(window_);
+    return i <= j ? running_.c[a][pair_index(i, j)] : running_.c[a][pair_index(j, i)];
   }
 
  private:
   struct Acc {
-    S anchor[3][N];
-    S sum[3][N];
-    S prod[3][kPairs];
+    int n;
+    S mean[3][N];
+    S c[3][kPairs];
   };
 
-  static void clear(Acc& acc) { std::memset(&acc, 0, sizeof acc); }
-  static void clear_sums(Acc& acc) {
-    std::memset(acc.sum, 0, sizeof acc.sum);
-    std::memset(acc.prod, 0, sizeof acc.prod);
-  }
-  static void set_anchor(Acc& acc, const S (&u)[N][3], std::uint8_t mask) {
-    for (int k = 0; k < N; ++k)
-      if (mask & (1u << k))
-        for (int a = 0; a < 3; ++a) acc.anchor[a][k] = u[k][a];
-  }
-  template <int Sign, typename Get>
-  static void accumulate(Acc& acc, std::uint8_t mask, Get get) {
+  // Welford: one more sample.
+  static void add(Acc& acc, const S (&v)[3][N]) {
+    const S inv = S(1) / static_cast<S>(acc.n + 1);
     for (int a = 0; a < 3; ++a) {
-      S d[N];
-      for (int k = 0; k < N; ++k)
-        d[k] = (mask & (1u << k)) ? get(k, a) - acc.anchor[a][k] : S(0);
-      for (int i = 0; i < N; ++i) {
-        acc.sum[a][i] += Sign * d[i];
-        for (int j = i; j < N; ++j) acc.prod[a][pair_index(i, j)] += Sign * d[i] * d[j];
+      S before[N], after[N];
+      for (int k = 0; k < N; ++k) {
+        before[k] = v[a][k] - acc.mean[a][k];
+        acc.mean[a][k] += before[k] * inv;
+        after[k] = v[a][k] - acc.mean[a][k];
       }
+      for (int i = 0; i < N; ++i)
+        for (int j = i; j < N; ++j) acc.c[a][pair_index(i, j)] += before[i] * after[j];
+    }
+    ++acc.n;
+  }
+
+  // The sliding replace above, oldest sample `slot` out, v in.
+  void replace(Acc& acc, const S* slot, const S (&v)[3][N]) const {
+    const S inv = S(1) / static_cast<S>(window_);
+    for (int a = 0; a < 3; ++a) {
+      S d[N], old_dev[N], new_dev[N];
+      for (int k = 0; k < N; ++k) {
+        const S o = slot[a * N + k];
+        d[k] = v[a][k] - o;
+        old_dev[k] = o - acc.mean[a][k];
+        acc.mean[a][k] += d[k] * inv;
+        new_dev[k] = v[a][k] - acc.mean[a][k];
+      }
+      for (int i = 0; i < N; ++i)
+        for (int j = i; j < N; ++j)
+          acc.c[a][pair_index(i, j)] += d[i] * new_dev[j] + old_dev[i] * d[j];
     }
   }
-  static void add(Acc& acc, const S (&u)[N][3], std::uint8_t mask) {
-    accumulate<1>(acc, mask, [&](int k, int a) { return u[k][a]; });
-  }
-  static void remove(Acc& acc, const S* slot, std::uint8_t mask) {
-    accumulate<-1>(acc, mask, [&](int k, int a) { return slot[k * 3 + a]; });
+
+  // Two-pass over the ring (the whole window).
+  void recompute(Acc& acc) const {
+    const S inv = S(1) / static_cast<S>(window_);
+    for (int a = 0; a < 3; ++a) {
+      for (int k = 0; k < N; ++k) {
+        S sum = S(0);
+        for (int w = 0; w < window_; ++w) sum += values_[(static_cast<std::size_t>(w) * 3 + a) * N + k];
+        acc.mean[a][k] = sum * inv;
+      }
+      for (int p = 0; p < kPairs; ++p) acc.c[a][p] = S(0);
+      for (int w = 0; w < window_; ++w) {
+        const S* x = values_ + (static_cast<std::size_t>(w) * 3 + a) * N;
+        S dev[N];
+        for (int k = 0; k < N; ++k) dev[k] = x[k] - acc.mean[a][k];
+        for (int i = 0; i < N; ++i)
+          for (int j = i; j < N; ++j) acc.c[a][pair_index(i, j)] += dev[i] * dev[j];
+      }
+    }
   }
 
   Acc running_;
   Acc fresh_;
+  S last_valid_[3][N];
   S* values_ = nullptr;
-  std::uint8_t* valid_ = nullptr;
   int window_ = 0;
   int head_ = 0;
   int count_ = 0;
-  int fresh_count_ = 0;
   int dirty_[N];
 };
 
