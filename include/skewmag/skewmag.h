@@ -464,6 +464,7 @@ SKEWMAG_API const skewmag_api *skewmag_get_api(uint32_t version);
 /* be included on its own).                                                  */
 /* ------------------------------------------------------------------------ */
 /* capability headers */
+#include "skewmag/driver.h"
 #include "skewmag/geomag.h"
 
 #endif /* SKEWMAG_SKEWMAG_H */
