@@ -50,6 +50,10 @@ extern "C" {
 /* The environment variable the default search reads first. */
 #define SKEWMAG_GEOMAG_ENV "SKEWMAG_WMM_COF"
 
+/* The heights skewmag_geomag_evaluate accepts, km above the ellipsoid. */
+#define SKEWMAG_GEOMAG_MIN_HEIGHT_KM (-10.0)
+#define SKEWMAG_GEOMAG_MAX_HEIGHT_KM 1000.0
+
 typedef struct skewmag_geomag_model_s skewmag_geomag_model;
 
 /* Why a model could not be loaded. The _init and _create functions take an

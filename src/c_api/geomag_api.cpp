@@ -31,6 +31,9 @@ constexpr std::size_t kErrorSizeV1 = sizeof(skewmag_geomag_error);
 constexpr std::size_t kInfoSizeV1 = sizeof(skewmag_geomag_model_info);
 constexpr std::size_t kFieldSizeV1 = sizeof(skewmag_geomag_field);
 
+static_assert(SKEWMAG_GEOMAG_MIN_HEIGHT_KM == sg::kMinHeightKm && SKEWMAG_GEOMAG_MAX_HEIGHT_KM == sg::kMaxHeightKm,
+              "the header documents the engine's height limits");
+
 bool live(const skewmag_geomag_model* m) { return m && m->magic == kMagic; }
 
 bool error_size_ok(const skewmag_geomag_error* e) {
