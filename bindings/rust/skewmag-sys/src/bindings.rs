@@ -26,13 +26,21 @@ pub const SKEWMAG_OUT_AXIS_QUIET_Y: u32 = 64;
 pub const SKEWMAG_OUT_AXIS_QUIET_Z: u32 = 128;
 pub const SKEWMAG_OUT_TILT_COMPENSATED: u32 = 256;
 pub const SKEWMAG_API_VERSION: u32 = 1;
+pub const SKEWMAG_AK8963_ADDR_MIN: u32 = 12;
+pub const SKEWMAG_AK8963_ADDR_MAX: u32 = 15;
+pub const SKEWMAG_AK8963_FLAG_DOR: u32 = 1;
+pub const SKEWMAG_AK8963_FLAG_HOFL: u32 = 2;
 pub const SKEWMAG_GEOMAG_ENV: &[u8; 16usize] = b"SKEWMAG_WMM_COF\0";
+pub const SKEWMAG_GEOMAG_MIN_HEIGHT_KM: f64 = -10.0;
+pub const SKEWMAG_GEOMAG_MAX_HEIGHT_KM: f64 = 1000.0;
 pub const SKEWMAG_GEOMAG_MESSAGE_SIZE: u32 = 192;
 pub const SKEWMAG_GEOMAG_BLACKOUT_ZONE: u32 = 1;
 pub const SKEWMAG_GEOMAG_CAUTION_ZONE: u32 = 2;
 pub const SKEWMAG_GEOMAG_GRID_VARIATION: u32 = 4;
+pub type __uint8_t = ::core::ffi::c_uchar;
 pub type __int32_t = ::core::ffi::c_int;
 pub type __uint32_t = ::core::ffi::c_uint;
+pub type __uint64_t = ::core::ffi::c_ulong;
 extern "C" {
     pub fn skewmag_version() -> u32;
 }
@@ -1423,6 +1431,1457 @@ pub type PFN_skewmag_get_api =
     ::core::option::Option<unsafe extern "C" fn(version: u32) -> *const skewmag_api>;
 extern "C" {
     pub fn skewmag_get_api(version: u32) -> *const skewmag_api;
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_transport {
+    pub struct_size: u32,
+    pub reserved0: u32,
+    pub ctx: *mut ::core::ffi::c_void,
+    pub read_regs: ::core::option::Option<
+        unsafe extern "C" fn(
+            ctx: *mut ::core::ffi::c_void,
+            addr: u8,
+            reg: u8,
+            buf: *mut u8,
+            len: usize,
+        ) -> skewmag_status,
+    >,
+    pub write_reg: ::core::option::Option<
+        unsafe extern "C" fn(
+            ctx: *mut ::core::ffi::c_void,
+            addr: u8,
+            reg: u8,
+            value: u8,
+        ) -> skewmag_status,
+    >,
+    pub sleep_us:
+        ::core::option::Option<unsafe extern "C" fn(ctx: *mut ::core::ffi::c_void, us: u32)>,
+    pub now_us: ::core::option::Option<unsafe extern "C" fn(ctx: *mut ::core::ffi::c_void) -> u64>,
+}
+#[test]
+fn bindgen_test_layout_skewmag_transport() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_transport>(),
+        48usize,
+        concat!("Size of: ", stringify!(skewmag_transport))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_transport>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_transport))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_transport>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_transport),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_reserved0() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_transport>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reserved0) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_transport),
+                "::",
+                stringify!(reserved0)
+            )
+        );
+    }
+    test_field_reserved0();
+    fn test_field_ctx() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_transport>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).ctx) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_transport),
+                "::",
+                stringify!(ctx)
+            )
+        );
+    }
+    test_field_ctx();
+    fn test_field_read_regs() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_transport>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).read_regs) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_transport),
+                "::",
+                stringify!(read_regs)
+            )
+        );
+    }
+    test_field_read_regs();
+    fn test_field_write_reg() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_transport>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).write_reg) as usize - ptr as usize
+            },
+            24usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_transport),
+                "::",
+                stringify!(write_reg)
+            )
+        );
+    }
+    test_field_write_reg();
+    fn test_field_sleep_us() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_transport>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).sleep_us) as usize - ptr as usize
+            },
+            32usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_transport),
+                "::",
+                stringify!(sleep_us)
+            )
+        );
+    }
+    test_field_sleep_us();
+    fn test_field_now_us() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_transport>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).now_us) as usize - ptr as usize
+            },
+            40usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_transport),
+                "::",
+                stringify!(now_us)
+            )
+        );
+    }
+    test_field_now_us();
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_linux_i2c_s {
+    _unused: [u8; 0],
+}
+pub type skewmag_linux_i2c = skewmag_linux_i2c_s;
+extern "C" {
+    pub fn skewmag_linux_i2c_open(
+        path: *const ::core::ffi::c_char,
+        out: *mut *mut skewmag_linux_i2c,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_linux_i2c_close(bus: *mut skewmag_linux_i2c);
+}
+extern "C" {
+    pub fn skewmag_linux_i2c_transport(
+        bus: *mut skewmag_linux_i2c,
+        out: *mut skewmag_transport,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_mpu9250_enable_bypass(
+        transport: *const skewmag_transport,
+        mpu_addr: u8,
+        who_am_i: *mut u8,
+    ) -> skewmag_status;
+}
+pub const SKEWMAG_AK8963_MODE_POWER_DOWN: skewmag_ak8963_mode = 0;
+pub const SKEWMAG_AK8963_MODE_SINGLE: skewmag_ak8963_mode = 1;
+pub const SKEWMAG_AK8963_MODE_CONTINUOUS_8HZ: skewmag_ak8963_mode = 2;
+pub const SKEWMAG_AK8963_MODE_CONTINUOUS_100HZ: skewmag_ak8963_mode = 6;
+pub const SKEWMAG_AK8963_MODE_EXTERNAL_TRIGGER: skewmag_ak8963_mode = 4;
+pub const SKEWMAG_AK8963_MODE_MAX_ENUM: skewmag_ak8963_mode = 2147483647;
+pub type skewmag_ak8963_mode = ::core::ffi::c_uint;
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_ak8963_config {
+    pub struct_size: u32,
+    pub mode: skewmag_ak8963_mode,
+    pub output_bits: u32,
+    pub bus_retries: u32,
+    pub drdy_timeout_us: u32,
+    pub check_interval: u32,
+    pub reset_wait_us: u32,
+}
+#[test]
+fn bindgen_test_layout_skewmag_ak8963_config() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_ak8963_config>(),
+        28usize,
+        concat!("Size of: ", stringify!(skewmag_ak8963_config))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_ak8963_config>(),
+        4usize,
+        concat!("Alignment of ", stringify!(skewmag_ak8963_config))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_config),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_mode() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).mode) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_config),
+                "::",
+                stringify!(mode)
+            )
+        );
+    }
+    test_field_mode();
+    fn test_field_output_bits() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).output_bits) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_config),
+                "::",
+                stringify!(output_bits)
+            )
+        );
+    }
+    test_field_output_bits();
+    fn test_field_bus_retries() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).bus_retries) as usize - ptr as usize
+            },
+            12usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_config),
+                "::",
+                stringify!(bus_retries)
+            )
+        );
+    }
+    test_field_bus_retries();
+    fn test_field_drdy_timeout_us() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).drdy_timeout_us) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_config),
+                "::",
+                stringify!(drdy_timeout_us)
+            )
+        );
+    }
+    test_field_drdy_timeout_us();
+    fn test_field_check_interval() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).check_interval) as usize - ptr as usize
+            },
+            20usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_config),
+                "::",
+                stringify!(check_interval)
+            )
+        );
+    }
+    test_field_check_interval();
+    fn test_field_reset_wait_us() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reset_wait_us) as usize - ptr as usize
+            },
+            24usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_config),
+                "::",
+                stringify!(reset_wait_us)
+            )
+        );
+    }
+    test_field_reset_wait_us();
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_ak8963_sample {
+    pub struct_size: u32,
+    pub flags: u32,
+    pub t_us: u64,
+    pub raw: [i32; 3usize],
+    pub output_bits: u32,
+    pub field_ut: [f64; 3usize],
+}
+#[test]
+fn bindgen_test_layout_skewmag_ak8963_sample() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_ak8963_sample>(),
+        56usize,
+        concat!("Size of: ", stringify!(skewmag_ak8963_sample))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_ak8963_sample>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_ak8963_sample))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_sample>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_sample),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_flags() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_sample>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).flags) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_sample),
+                "::",
+                stringify!(flags)
+            )
+        );
+    }
+    test_field_flags();
+    fn test_field_t_us() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_sample>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).t_us) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_sample),
+                "::",
+                stringify!(t_us)
+            )
+        );
+    }
+    test_field_t_us();
+    fn test_field_raw() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_sample>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).raw) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_sample),
+                "::",
+                stringify!(raw)
+            )
+        );
+    }
+    test_field_raw();
+    fn test_field_output_bits() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_sample>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).output_bits) as usize - ptr as usize
+            },
+            28usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_sample),
+                "::",
+                stringify!(output_bits)
+            )
+        );
+    }
+    test_field_output_bits();
+    fn test_field_field_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_sample>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).field_ut) as usize - ptr as usize
+            },
+            32usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_sample),
+                "::",
+                stringify!(field_ut)
+            )
+        );
+    }
+    test_field_field_ut();
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_ak8963_stats {
+    pub struct_size: u32,
+    pub wia: u8,
+    pub asa: [u8; 3usize],
+    pub asa_factor: [f64; 3usize],
+    pub reads: u64,
+    pub dor_count: u64,
+    pub overflow_count: u64,
+    pub corrupt_count: u64,
+    pub timeout_count: u64,
+    pub bus_error_count: u64,
+    pub reinit_count: u64,
+}
+#[test]
+fn bindgen_test_layout_skewmag_ak8963_stats() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_ak8963_stats>(),
+        88usize,
+        concat!("Size of: ", stringify!(skewmag_ak8963_stats))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_ak8963_stats>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_ak8963_stats))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_wia() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).wia) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(wia)
+            )
+        );
+    }
+    test_field_wia();
+    fn test_field_asa() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).asa) as usize - ptr as usize
+            },
+            5usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(asa)
+            )
+        );
+    }
+    test_field_asa();
+    fn test_field_asa_factor() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).asa_factor) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(asa_factor)
+            )
+        );
+    }
+    test_field_asa_factor();
+    fn test_field_reads() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reads) as usize - ptr as usize
+            },
+            32usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(reads)
+            )
+        );
+    }
+    test_field_reads();
+    fn test_field_dor_count() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).dor_count) as usize - ptr as usize
+            },
+            40usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(dor_count)
+            )
+        );
+    }
+    test_field_dor_count();
+    fn test_field_overflow_count() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).overflow_count) as usize - ptr as usize
+            },
+            48usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(overflow_count)
+            )
+        );
+    }
+    test_field_overflow_count();
+    fn test_field_corrupt_count() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).corrupt_count) as usize - ptr as usize
+            },
+            56usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(corrupt_count)
+            )
+        );
+    }
+    test_field_corrupt_count();
+    fn test_field_timeout_count() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).timeout_count) as usize - ptr as usize
+            },
+            64usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(timeout_count)
+            )
+        );
+    }
+    test_field_timeout_count();
+    fn test_field_bus_error_count() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).bus_error_count) as usize - ptr as usize
+            },
+            72usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(bus_error_count)
+            )
+        );
+    }
+    test_field_bus_error_count();
+    fn test_field_reinit_count() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reinit_count) as usize - ptr as usize
+            },
+            80usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_stats),
+                "::",
+                stringify!(reinit_count)
+            )
+        );
+    }
+    test_field_reinit_count();
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_ak8963_s {
+    _unused: [u8; 0],
+}
+pub type skewmag_ak8963 = skewmag_ak8963_s;
+extern "C" {
+    pub fn skewmag_ak8963_config_default(config: *mut skewmag_ak8963_config) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_ak8963_size(size: *mut usize, alignment: *mut usize) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_ak8963_init(
+        config: *const skewmag_ak8963_config,
+        transport: *const skewmag_transport,
+        addr: u8,
+        memory: *mut ::core::ffi::c_void,
+        size: usize,
+        out: *mut *mut skewmag_ak8963,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_ak8963_create(
+        config: *const skewmag_ak8963_config,
+        transport: *const skewmag_transport,
+        addr: u8,
+        out: *mut *mut skewmag_ak8963,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_ak8963_destroy(dev: *mut skewmag_ak8963);
+}
+extern "C" {
+    pub fn skewmag_ak8963_start(dev: *mut skewmag_ak8963) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_ak8963_set_mode(
+        dev: *mut skewmag_ak8963,
+        mode: skewmag_ak8963_mode,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_ak8963_trigger(dev: *mut skewmag_ak8963) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_ak8963_read(
+        dev: *mut skewmag_ak8963,
+        timeout_us: u32,
+        sample: *mut skewmag_ak8963_sample,
+    ) -> skewmag_status;
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_ak8963_self_test {
+    pub struct_size: u32,
+    pub output_bits: u32,
+    pub passed: u32,
+    pub failed_axes: u32,
+    pub value_lsb: [f64; 3usize],
+    pub limit_low_lsb: [f64; 3usize],
+    pub limit_high_lsb: [f64; 3usize],
+    pub excess_lsb: [f64; 3usize],
+}
+#[test]
+fn bindgen_test_layout_skewmag_ak8963_self_test() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_ak8963_self_test>(),
+        112usize,
+        concat!("Size of: ", stringify!(skewmag_ak8963_self_test))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_ak8963_self_test>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_ak8963_self_test))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_self_test>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_self_test),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_output_bits() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_self_test>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).output_bits) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_self_test),
+                "::",
+                stringify!(output_bits)
+            )
+        );
+    }
+    test_field_output_bits();
+    fn test_field_passed() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_self_test>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).passed) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_self_test),
+                "::",
+                stringify!(passed)
+            )
+        );
+    }
+    test_field_passed();
+    fn test_field_failed_axes() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_self_test>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).failed_axes) as usize - ptr as usize
+            },
+            12usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_self_test),
+                "::",
+                stringify!(failed_axes)
+            )
+        );
+    }
+    test_field_failed_axes();
+    fn test_field_value_lsb() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_self_test>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).value_lsb) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_self_test),
+                "::",
+                stringify!(value_lsb)
+            )
+        );
+    }
+    test_field_value_lsb();
+    fn test_field_limit_low_lsb() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_self_test>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).limit_low_lsb) as usize - ptr as usize
+            },
+            40usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_self_test),
+                "::",
+                stringify!(limit_low_lsb)
+            )
+        );
+    }
+    test_field_limit_low_lsb();
+    fn test_field_limit_high_lsb() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_self_test>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).limit_high_lsb) as usize - ptr as usize
+            },
+            64usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_self_test),
+                "::",
+                stringify!(limit_high_lsb)
+            )
+        );
+    }
+    test_field_limit_high_lsb();
+    fn test_field_excess_lsb() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_ak8963_self_test>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).excess_lsb) as usize - ptr as usize
+            },
+            88usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_ak8963_self_test),
+                "::",
+                stringify!(excess_lsb)
+            )
+        );
+    }
+    test_field_excess_lsb();
+}
+extern "C" {
+    pub fn skewmag_ak8963_self_test_run(
+        dev: *mut skewmag_ak8963,
+        result: *mut skewmag_ak8963_self_test,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_ak8963_get_stats(
+        dev: *const skewmag_ak8963,
+        stats: *mut skewmag_ak8963_stats,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_ak8963_parse_burst(
+        burst: *const u8,
+        output_bits: u32,
+        asa: *const u8,
+        sample: *mut skewmag_ak8963_sample,
+    ) -> skewmag_status;
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_acquisition_config {
+    pub struct_size: u32,
+    pub sensor_count: u32,
+    pub rate_hz: f64,
+    pub max_wait_us: u32,
+    pub restart_after: u32,
+}
+#[test]
+fn bindgen_test_layout_skewmag_acquisition_config() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_acquisition_config>(),
+        24usize,
+        concat!("Size of: ", stringify!(skewmag_acquisition_config))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_acquisition_config>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_acquisition_config))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_acquisition_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_acquisition_config),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_sensor_count() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_acquisition_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).sensor_count) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_acquisition_config),
+                "::",
+                stringify!(sensor_count)
+            )
+        );
+    }
+    test_field_sensor_count();
+    fn test_field_rate_hz() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_acquisition_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).rate_hz) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_acquisition_config),
+                "::",
+                stringify!(rate_hz)
+            )
+        );
+    }
+    test_field_rate_hz();
+    fn test_field_max_wait_us() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_acquisition_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).max_wait_us) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_acquisition_config),
+                "::",
+                stringify!(max_wait_us)
+            )
+        );
+    }
+    test_field_max_wait_us();
+    fn test_field_restart_after() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_acquisition_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).restart_after) as usize - ptr as usize
+            },
+            20usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_acquisition_config),
+                "::",
+                stringify!(restart_after)
+            )
+        );
+    }
+    test_field_restart_after();
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_acquisition_s {
+    _unused: [u8; 0],
+}
+pub type skewmag_acquisition = skewmag_acquisition_s;
+extern "C" {
+    pub fn skewmag_acquisition_config_default(
+        config: *mut skewmag_acquisition_config,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_acquisition_size(size: *mut usize, alignment: *mut usize) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_acquisition_init(
+        config: *const skewmag_acquisition_config,
+        sensors: *const *mut skewmag_ak8963,
+        memory: *mut ::core::ffi::c_void,
+        size: usize,
+        out: *mut *mut skewmag_acquisition,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_acquisition_create(
+        config: *const skewmag_acquisition_config,
+        sensors: *const *mut skewmag_ak8963,
+        out: *mut *mut skewmag_acquisition,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_acquisition_destroy(acq: *mut skewmag_acquisition);
+}
+extern "C" {
+    pub fn skewmag_acquisition_start(acq: *mut skewmag_acquisition) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_acquisition_step(
+        acq: *mut skewmag_acquisition,
+        set: *mut skewmag_sample_set,
+        fusion: *mut skewmag_fusion,
+        output: *mut skewmag_output,
+    ) -> skewmag_status;
+}
+pub type skewmag_field_fn = ::core::option::Option<
+    unsafe extern "C" fn(ctx: *mut ::core::ffi::c_void, t_s: f64, field_ut: *mut f64),
+>;
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_simbus_s {
+    _unused: [u8; 0],
+}
+pub type skewmag_simbus = skewmag_simbus_s;
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_simchip_config {
+    pub struct_size: u32,
+    pub asa: [u8; 3usize],
+    pub info: u8,
+    pub self_test_field_ut: [f64; 3usize],
+    pub noise_ut: f64,
+    pub seed: u64,
+    pub conversion_time_us: u32,
+    pub behind_mpu: u32,
+}
+#[test]
+fn bindgen_test_layout_skewmag_simchip_config() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_simchip_config>(),
+        56usize,
+        concat!("Size of: ", stringify!(skewmag_simchip_config))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_simchip_config>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_simchip_config))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_config),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_asa() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).asa) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_config),
+                "::",
+                stringify!(asa)
+            )
+        );
+    }
+    test_field_asa();
+    fn test_field_info() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).info) as usize - ptr as usize
+            },
+            7usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_config),
+                "::",
+                stringify!(info)
+            )
+        );
+    }
+    test_field_info();
+    fn test_field_self_test_field_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).self_test_field_ut) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_config),
+                "::",
+                stringify!(self_test_field_ut)
+            )
+        );
+    }
+    test_field_self_test_field_ut();
+    fn test_field_noise_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).noise_ut) as usize - ptr as usize
+            },
+            32usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_config),
+                "::",
+                stringify!(noise_ut)
+            )
+        );
+    }
+    test_field_noise_ut();
+    fn test_field_seed() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).seed) as usize - ptr as usize
+            },
+            40usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_config),
+                "::",
+                stringify!(seed)
+            )
+        );
+    }
+    test_field_seed();
+    fn test_field_conversion_time_us() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).conversion_time_us) as usize - ptr as usize
+            },
+            48usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_config),
+                "::",
+                stringify!(conversion_time_us)
+            )
+        );
+    }
+    test_field_conversion_time_us();
+    fn test_field_behind_mpu() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).behind_mpu) as usize - ptr as usize
+            },
+            52usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_config),
+                "::",
+                stringify!(behind_mpu)
+            )
+        );
+    }
+    test_field_behind_mpu();
+}
+pub const SKEWMAG_SIM_FAULT_NONE: skewmag_sim_fault = 0;
+pub const SKEWMAG_SIM_FAULT_NACK: skewmag_sim_fault = 1;
+pub const SKEWMAG_SIM_FAULT_TIMEOUT: skewmag_sim_fault = 2;
+pub const SKEWMAG_SIM_FAULT_WRONG_WIA: skewmag_sim_fault = 3;
+pub const SKEWMAG_SIM_FAULT_NO_DRDY: skewmag_sim_fault = 4;
+pub const SKEWMAG_SIM_FAULT_BIT_FLIP: skewmag_sim_fault = 5;
+pub const SKEWMAG_SIM_FAULT_OVERFLOW: skewmag_sim_fault = 6;
+pub const SKEWMAG_SIM_FAULT_SELF_RESET: skewmag_sim_fault = 7;
+pub const SKEWMAG_SIM_FAULT_MAX_ENUM: skewmag_sim_fault = 2147483647;
+pub type skewmag_sim_fault = ::core::ffi::c_uint;
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_simchip_stats {
+    pub struct_size: u32,
+    pub cntl1: u32,
+    pub transfers: u64,
+    pub conversions: u64,
+    pub discarded: u64,
+    pub mode_violations: u64,
+    pub resets: u64,
+    pub asa_reads_outside_fuse: u64,
+}
+#[test]
+fn bindgen_test_layout_skewmag_simchip_stats() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_simchip_stats>(),
+        56usize,
+        concat!("Size of: ", stringify!(skewmag_simchip_stats))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_simchip_stats>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_simchip_stats))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_stats),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_cntl1() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).cntl1) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_stats),
+                "::",
+                stringify!(cntl1)
+            )
+        );
+    }
+    test_field_cntl1();
+    fn test_field_transfers() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).transfers) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_stats),
+                "::",
+                stringify!(transfers)
+            )
+        );
+    }
+    test_field_transfers();
+    fn test_field_conversions() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).conversions) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_stats),
+                "::",
+                stringify!(conversions)
+            )
+        );
+    }
+    test_field_conversions();
+    fn test_field_discarded() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).discarded) as usize - ptr as usize
+            },
+            24usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_stats),
+                "::",
+                stringify!(discarded)
+            )
+        );
+    }
+    test_field_discarded();
+    fn test_field_mode_violations() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).mode_violations) as usize - ptr as usize
+            },
+            32usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_stats),
+                "::",
+                stringify!(mode_violations)
+            )
+        );
+    }
+    test_field_mode_violations();
+    fn test_field_resets() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).resets) as usize - ptr as usize
+            },
+            40usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_stats),
+                "::",
+                stringify!(resets)
+            )
+        );
+    }
+    test_field_resets();
+    fn test_field_asa_reads_outside_fuse() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_simchip_stats>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).asa_reads_outside_fuse) as usize - ptr as usize
+            },
+            48usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_simchip_stats),
+                "::",
+                stringify!(asa_reads_outside_fuse)
+            )
+        );
+    }
+    test_field_asa_reads_outside_fuse();
+}
+extern "C" {
+    pub fn skewmag_simbus_create(out: *mut *mut skewmag_simbus) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_simbus_destroy(bus: *mut skewmag_simbus);
+}
+extern "C" {
+    pub fn skewmag_simchip_config_default(config: *mut skewmag_simchip_config) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_simbus_add_chip(
+        bus: *mut skewmag_simbus,
+        addr: u8,
+        field_fn: skewmag_field_fn,
+        ctx: *mut ::core::ffi::c_void,
+        config: *const skewmag_simchip_config,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_simbus_add_mpu9250(bus: *mut skewmag_simbus, mpu_addr: u8) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_simbus_transport(
+        bus: *mut skewmag_simbus,
+        out: *mut skewmag_transport,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_simbus_set_realtime(bus: *mut skewmag_simbus, realtime: u32) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_simbus_now_us(bus: *const skewmag_simbus, now_us: *mut u64) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_simbus_inject_fault(
+        bus: *mut skewmag_simbus,
+        addr: u8,
+        fault: skewmag_sim_fault,
+        count: u32,
+        value: u32,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_simbus_chip_stats(
+        bus: *const skewmag_simbus,
+        addr: u8,
+        stats: *mut skewmag_simchip_stats,
+    ) -> skewmag_status;
 }
 #[repr(C)]
 #[derive(Debug, Copy, Clone)]
