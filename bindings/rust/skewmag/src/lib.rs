@@ -80,6 +80,8 @@ pub use skewmag_sys as sys;
 mod status;
 pub use status::Error;
 
+pub mod driver;
+
 #[cfg(test)]
 mod status_test;
 
