@@ -25,12 +25,18 @@ add_test(NAME rust_bindgen_drift
 set_tests_properties(rust_bindgen_drift PROPERTIES LABELS "bindings"
   ENVIRONMENT "BINDGEN=${SKEWMAG_BINDGEN};CC=${CMAKE_C_COMPILER};PATH=${_rust_bin_dir}:$ENV{PATH}")
 
-add_test(NAME rust_cbindgen_abi_guard
-  COMMAND ${SKEWMAG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/abi_guard/check.py)
-add_test(NAME rust_cbindgen_abi_guard_bites
-  COMMAND ${SKEWMAG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/abi_guard/check.py --self-test)
-set_tests_properties(rust_cbindgen_abi_guard rust_cbindgen_abi_guard_bites PROPERTIES LABELS "bindings"
-  ENVIRONMENT "CBINDGEN=${SKEWMAG_CBINDGEN};CC=${CMAKE_C_COMPILER};PYTHONDONTWRITEBYTECODE=1")
+execute_process(COMMAND ${SKEWMAG_PYTHON} -c "import cffi"
+  RESULT_VARIABLE _guard_py_ok OUTPUT_QUIET ERROR_QUIET)
+if(NOT _guard_py_ok EQUAL 0)
+  message(WARNING "bindings/rust: ${SKEWMAG_PYTHON} lacks cffi (Debian: python3-cffi); ABI guard not registered")
+else()
+  add_test(NAME rust_cbindgen_abi_guard
+    COMMAND ${SKEWMAG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/abi_guard/check.py)
+  add_test(NAME rust_cbindgen_abi_guard_bites
+    COMMAND ${SKEWMAG_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/abi_guard/check.py --self-test)
+  set_tests_properties(rust_cbindgen_abi_guard rust_cbindgen_abi_guard_bites PROPERTIES LABELS "bindings"
+    ENVIRONMENT "CBINDGEN=${SKEWMAG_CBINDGEN};CC=${CMAKE_C_COMPILER};PYTHONDONTWRITEBYTECODE=1")
+endif()
 
 if(SKEWMAG_SANITIZED)
   message(STATUS "bindings/rust: cargo tests not registered in a sanitizer build (see docs/bindings.md)")
