@@ -34,6 +34,8 @@ struct Result {
   // How close any |r| came to the snapping threshold 1 - snap: closer than
   // the engine's rounding error, the two may legitimately snap differently.
   double min_snap_gap = 1.0;
+  // The largest condition number of R + εI in the n-sensor form.
+  double max_condition = 1.0;
 };
 
 inline Mat3 mat(const double* m) {
@@ -47,8 +49,10 @@ class Fusion {
  public:
   // snap: |r| within this of 1 counts as ±1, as the engine does for its
   // scalar (64 ulp of 1).
-  explicit Fusion(const skewmag_fusion_config& c, LD snap = 64 * 2.220446049250313e-16L)
-      : c_(c), snap_(snap) {
+  // eps: the engine scalar's machine epsilon; the engine snaps |r| within
+  // 64·eps of 1 to ±1 and an Eq. 14 numerator below 1024·eps to 0.
+  explicit Fusion(const skewmag_fusion_config& c, LD eps = 2.220446049250313e-16L)
+      : c_(c), snap_(64 * eps), num_snap_(1024 * eps) {
     for (uint32_t k = 0; k < c.sensor_count; ++k) {
       rot_.push_back(mat(c.mounting[k]));
       hard_.push_back(Vec3::Zero());
@@ -230,8 +234,11 @@ class Fusion {
             // Eq. 14
             const LD ra = r[k][others[0]], rb = r[k][others[1]], rab = r[others[0]][others[1]];
             const LD sign = c_.joint_form == SKEWMAG_JOINT_PRINTED ? 1 : -1;
-            rho = std::sqrt(std::fmax(0.0L, ra * ra + rb * rb + sign * 2 * ra * rb * rab) /
-                            ((1 - rab * rab) + c_.epsilon));
+            const LD num = ra * ra + rb * rb + sign * 2 * ra * rb * rab;
+            // Near the numerator snap the engine may decide either way; report
+            // the gap in units of r (the numerator's error is ~4× r's).
+            out.min_snap_gap = std::fmin(out.min_snap_gap, static_cast<double>(std::fabs(num - num_snap_) / 4));
+            rho = num > num_snap_ ? std::sqrt(num / ((1 - rab * rab) + c_.epsilon)) : 0;
           } else {
             // ρ² = rᵀ (R + εI)⁻¹ r
             const int m = static_cast<int>(others.size());
@@ -242,6 +249,10 @@ class Fusion {
               for (int j = 0; j < m; ++j) R(i, j) = i == j ? 1 + c_.epsilon : r[others[i]][others[j]];
             }
             rho = std::sqrt(std::fmax(0.0L, rv.dot(R.inverse() * rv)));
+            // Rounding in r is amplified by the condition number of R + εI.
+            Eigen::SelfAdjointEigenSolver<Eigen::Matrix<LD, Eigen::Dynamic, Eigen::Dynamic>> es(R);
+            const LD cond = es.eigenvalues().maxCoeff() / es.eigenvalues().minCoeff();
+            out.max_condition = std::fmax(out.max_condition, static_cast<double>(cond));
           }
           omega[k] = std::fabs(rho);  // Eq. 12
           out.rho[k][a] = static_cast<double>(rho);
@@ -307,7 +318,7 @@ class Fusion {
   }
 
   skewmag_fusion_config c_;
-  LD snap_;
+  LD snap_, num_snap_;
   std::vector<Mat3> rot_, soft_, mis_;
   std::vector<Vec3> hard_;
   std::deque<Entry> history_;

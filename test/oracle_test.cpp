@@ -37,7 +37,7 @@ TEST_P(OracleTest, EngineMatchesOracle) {
 
   skewmag_fusion* f = nullptr;
   ASSERT_EQ(skewmag_fusion_create(&c, &f), SKEWMAG_OK);
-  naive::Fusion oracle(c, dbl ? 64 * 2.220446049250313e-16L : 64 * 1.1920929e-7L);
+  naive::Fusion oracle(c, dbl ? 2.220446049250313e-16L : 1.1920928955078125e-7L);
   // A non-trivial calibration on sensor 1 so that Eq. 7's terms are exercised.
   skewmag_calibration cal;
   skewmag_calibration_default(&cal);
@@ -61,17 +61,20 @@ TEST_P(OracleTest, EngineMatchesOracle) {
     ASSERT_EQ(skewmag_fusion_update(f, &s, &o), SKEWMAG_OK);
     const naive::Result r = oracle.update(s);
     SCOPED_TRACE(testing::Message() << "sample " << i);
-    // Absolute rounding error of the engine's r (double: tens of ulps).
-    const double err_r = dbl ? 1e-14 : 1e-5;
+    // Absolute rounding error of the engine's r: a few ulps for the exact
+    // two-pass tiny windows, tens of ulps for the sliding updates.
+    const bool exact = p.window <= 4;
+    const double err_r = dbl ? (exact ? 1e-15 : 1e-14) : (exact ? 5e-7 : 1e-5);
     if (r.min_snap_gap < 10 * err_r) {
       ++undecided;  // engine and oracle may snap this r differently
       continue;
     }
     ASSERT_EQ(o.status, r.status);
     ASSERT_EQ(o.used_mask, r.used_mask);
-    // Rounding in r of a few ulps is amplified by 1/(1 - |r|) in Eq. 14;
+    // Rounding in r of a few ulps is amplified by 1/(1 - |r|) in Eq. 14 and by
+    // the condition number of R + εI in the n-sensor form;
     // the tolerance grows with that condition number and no more.
-    const double amp = err_r / r.min_one_minus_abs_r;
+    const double amp = err_r * std::fmax(1.0 / r.min_one_minus_abs_r, r.max_condition);
     const double tw = tol_w + amp, th = tol_h + 100 * amp, td = tol_d + amp;
     ASSERT_NEAR(angle_diff(o.heading_deg, r.heading_deg), 0.0, th);
     for (int a = 0; a < 3; ++a) ASSERT_NEAR(o.direction[a], r.direction[a], td);
@@ -86,7 +89,10 @@ TEST_P(OracleTest, EngineMatchesOracle) {
   if (p.method == SKEWMAG_METHOD_CORRELATION) {
     EXPECT_GT(checked_correlation, samples / 3);
   }
-  EXPECT_LT(undecided, samples / 20) << "too many samples too close to the snapping threshold";
+  // With λ = 3 a sample r lands within float rounding of the snap threshold
+  // for about 1 in 600 pairs (r's density peaks at ±1); n = 8 has 84 pairs.
+  const int allowed = (!dbl && p.window <= 4) ? samples / 4 : samples / 20;
+  EXPECT_LT(undecided, allowed) << "too many samples too close to the snapping threshold";
   skewmag_fusion_destroy(f);
 }
 

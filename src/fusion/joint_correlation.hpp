@@ -32,11 +32,21 @@ S pearson(S cxy, S cxx, S cyy, bool flat) {
 //   ρ² = (r_ηa² + r_ηb² ∓ 2·r_ηa·r_ηb·r_ab) / (1 - r_ab² + ε).
 // textbook (the multiple-correlation coefficient) uses '-', printed uses '+'.
 // Both numerators are >= (|r_ηa| - |r_ηb|)² >= 0, so the root is real.
+//
+// When the three series are nearly collinear, numerator and denominator both
+// vanish and the textbook numerator becomes a difference of O(1) terms; below
+// joint_numerator_snap it is rounding, not evidence, and is taken as 0 (else
+// ε would turn a rounding residue into a large ρ).
+template <typename S>
+constexpr S joint_numerator_snap() {
+  return S(1024) * std::numeric_limits<S>::epsilon();
+}
+
 template <typename S>
 S joint_correlation_pair(S r_ea, S r_eb, S r_ab, S epsilon, bool printed) {
   const S cross = S(2) * r_ea * r_eb * r_ab;
-  S num = r_ea * r_ea + r_eb * r_eb + (printed ? cross : -cross);
-  if (num < S(0)) num = S(0);  // rounding only
+  const S num = r_ea * r_ea + r_eb * r_eb + (printed ? cross : -cross);
+  if (!(num > joint_numerator_snap<S>())) return S(0);
   const S den = (S(1) - r_ab * r_ab) + epsilon;
   return std::sqrt(num / den);
 }
