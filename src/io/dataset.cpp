@@ -1,0 +1,418 @@
+#include "io/dataset.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstdarg>
+#include <cstdlib>
+#include <cstring>
+#include <sys/types.h>
+
+namespace skewmag::io {
+
+namespace {
+
+void trim(const char*& s, const char*& e) {
+  while (s < e && (*s == ' ' || *s == '\t')) ++s;
+  while (e > s && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r' || e[-1] == '\n')) --e;
+}
+
+enum class Num { Ok, Empty, NaN, Bad };
+
+// A decimal number (from_chars, general format, optional leading '+').
+Num parse_number(const char* s, const char* e, double* v) {
+  trim(s, e);
+  if (s == e) return Num::Empty;
+  if (*s == '+') ++s;
+  const auto r = std::from_chars(s, e, *v);
+  if (r.ec != std::errc() || r.ptr != e) return Num::Bad;
+  if (std::isnan(*v)) return Num::NaN;
+  if (!std::isfinite(*v)) return Num::Bad;
+  return Num::Ok;
+}
+
+const char* const kAxis = "xyz";
+
+}  // namespace
+
+DatasetReader::~DatasetReader() {
+  if (owns_file_ && file_) std::fclose(file_);
+  std::free(line_buf_);
+}
+
+skewmag_status DatasetReader::fail(const char* fmt, ...) {
+  failed_ = true;
+  error_.line = line_;
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(error_.message, sizeof error_.message, fmt, ap);
+  va_end(ap);
+  return SKEWMAG_ERR_PARSE;
+}
+
+skewmag_status DatasetReader::open(const char* path) {
+  if (!path) return SKEWMAG_ERR_NULL;
+  if (!std::strcmp(path, "-")) return open_stream(stdin);
+  std::FILE* f = std::fopen(path, "rb");
+  if (!f) {
+    error_.set(0, "cannot open '%s'", path);
+    return SKEWMAG_ERR_IO;
+  }
+  const skewmag_status st = open_stream(f);
+  owns_file_ = true;
+  return st;
+}
+
+skewmag_status DatasetReader::open_stream(std::FILE* stream) {
+  if (!stream) return SKEWMAG_ERR_NULL;
+  if (owns_file_ && file_) std::fclose(file_);
+  file_ = stream;
+  owns_file_ = false;
+  line_ = 0;
+  failed_ = false;
+  have_prev_t_ = false;
+  metadata_.clear();
+  return read_header();
+}
+
+bool DatasetReader::read_line() {
+  // POSIX getline reuses (and only grows) one buffer: no per-row allocation.
+  const ssize_t n = ::getline(&line_buf_, &line_cap_, file_);
+  if (n < 0) return false;
+  ++line_;
+  line_len_ = static_cast<std::size_t>(n);
+  while (line_len_ > 0 && (line_buf_[line_len_ - 1] == '\n' || line_buf_[line_len_ - 1] == '\r'))
+    line_buf_[--line_len_] = '\0';
+  return true;
+}
+
+const char* DatasetReader::metadata_value(const char* key) const {
+  for (const MetadataEntry& m : metadata_)
+    if (m.key == key) return m.value.c_str();
+  return nullptr;
+}
+
+skewmag_status DatasetReader::read_header() {
+  while (read_line()) {
+    const char* s = line_buf_;
+    const char* e = line_buf_ + line_len_;
+    trim(s, e);
+    if (s == e) continue;
+    if (*s == '#') {
+      ++s;
+      const char* colon = static_cast<const char*>(std::memchr(s, ':', static_cast<std::size_t>(e - s)));
+      MetadataEntry m;
+      if (colon) {
+        const char* ks = s;
+        const char* ke = colon;
+        const char* vs = colon + 1;
+        const char* ve = e;
+        trim(ks, ke);
+        trim(vs, ve);
+        m.key.assign(ks, ke);
+        m.value.assign(vs, ve);
+      } else {
+        trim(s, e);
+        m.value.assign(s, e);
+      }
+      metadata_.push_back(std::move(m));
+      continue;
+    }
+    return parse_header(line_buf_, line_len_);
+  }
+  if (std::ferror(file_)) {
+    error_.set(line_, "read error");
+    return SKEWMAG_ERR_IO;
+  }
+  return fail("no header row (expected 't,m0x,m0y,m0z,...')");
+}
+
+skewmag_status DatasetReader::parse_header(char* text, std::size_t len) {
+  cols_.clear();
+  names_.clear();
+  columns_ = Columns{};
+  columns_.sensors = 0;
+  bool have_t = false;
+  bool field_seen[SKEWMAG_MAX_SENSORS][3] = {};
+  bool hofl_seen[SKEWMAG_MAX_SENSORS] = {};
+  int gyro_seen = 0, accel_seen = 0;
+  const char* p = text;
+  const char* const end = text + len;
+  while (true) {
+    const char* comma = static_cast<const char*>(std::memchr(p, ',', static_cast<std::size_t>(end - p)));
+    const char* fe = comma ? comma : end;
+    const char* s = p;
+    trim(s, fe);
+    std::string name(s, fe);
+    for (const std::string& n : names_)
+      if (!name.empty() && n == name) return fail("column '%s' appears twice", name.c_str());
+    Column c;
+    if (name == "t") {
+      c.role = Role::T;
+      have_t = true;
+    } else if (name.size() == 3 && name[0] == 'm' && name[1] >= '0' && name[1] <= '7' &&
+               std::strchr(kAxis, name[2]) && name[2] != '\0') {
+      c.role = Role::Field;
+      c.sensor = static_cast<std::uint8_t>(name[1] - '0');
+      c.axis = static_cast<std::uint8_t>(std::strchr(kAxis, name[2]) - kAxis);
+      field_seen[c.sensor][c.axis] = true;
+    } else if (name == "heading_ref") {
+      c.role = Role::HeadingRef;
+      columns_.heading_ref = true;
+    } else if (name.size() == 2 && (name[0] == 'g' || name[0] == 'a') && name[1] != '\0' &&
+               std::strchr(kAxis, name[1])) {
+      c.role = name[0] == 'g' ? Role::Gyro : Role::Accel;
+      c.axis = static_cast<std::uint8_t>(std::strchr(kAxis, name[1]) - kAxis);
+      (name[0] == 'g' ? gyro_seen : accel_seen) |= 1 << c.axis;
+    } else if (name == "disturbance_ref") {
+      c.role = Role::Disturbance;
+      columns_.disturbance_ref = true;
+    } else if (name.size() == 5 && !name.compare(0, 4, "hofl") && name[4] >= '0' && name[4] <= '7') {
+      c.role = Role::Hofl;
+      c.sensor = static_cast<std::uint8_t>(name[4] - '0');
+      hofl_seen[c.sensor] = true;
+      columns_.hofl = true;
+    }
+    cols_.push_back(c);
+    names_.push_back(std::move(name));
+    if (!comma) break;
+    p = comma + 1;
+  }
+  if (!have_t) return fail("header has no 't' column");
+  int n = 0;
+  for (int k = 0; k < SKEWMAG_MAX_SENSORS; ++k)
+    if (field_seen[k][0] || field_seen[k][1] || field_seen[k][2]) n = k + 1;
+  if (n == 0) return fail("header has no magnetometer columns (m0x,m0y,m0z,...)");
+  for (int k = 0; k < n; ++k)
+    for (int a = 0; a < 3; ++a)
+      if (!field_seen[k][a])
+        return fail("header lacks column m%d%c (sensors must be 0..%d with x, y and z)", k, kAxis[a], n - 1);
+  for (int k = n; k < SKEWMAG_MAX_SENSORS; ++k)
+    if (hofl_seen[k]) return fail("column hofl%d names a sensor that has no field columns", k);
+  if (gyro_seen != 0 && gyro_seen != 7) return fail("gyro columns must be all of gx,gy,gz");
+  if (accel_seen != 0 && accel_seen != 7) return fail("accel columns must be all of ax,ay,az");
+  columns_.sensors = n;
+  columns_.gyro = gyro_seen == 7;
+  columns_.accel = accel_seen == 7;
+  return SKEWMAG_OK;
+}
+
+skewmag_status DatasetReader::next(Record* r) {
+  if (!r) return SKEWMAG_ERR_NULL;
+  if (!file_) return SKEWMAG_ERR_STATE;
+  if (failed_) return SKEWMAG_ERR_PARSE;
+  while (true) {
+    if (!read_line()) {
+      if (std::ferror(file_)) {
+        error_.set(line_, "read error");
+        return SKEWMAG_ERR_IO;
+      }
+      return SKEWMAG_ERR_NOT_READY;
+    }
+    const char* s = line_buf_;
+    const char* e = line_buf_ + line_len_;
+    trim(s, e);
+    if (s != e) break;
+  }
+  if (line_buf_[0] == '#') return fail("a '#' line after the header (metadata must come first)");
+
+  Record out;
+  out.sensors = columns_.sensors;
+  bool field_missing[SKEWMAG_MAX_SENSORS] = {};
+  int gyro_empty = 0, accel_empty = 0;
+  const char* p = line_buf_;
+  const char* const end = line_buf_ + line_len_;
+  const std::size_t ncols = cols_.size();
+  std::size_t i = 0;
+  for (;; ++i) {
+    const char* comma = static_cast<const char*>(std::memchr(p, ',', static_cast<std::size_t>(end - p)));
+    const char* fe = comma ? comma : end;
+    if (i >= ncols) return fail("more than the header's %zu fields", ncols);
+    const Column& c = cols_[i];
+    if (c.role != Role::Ignore) {
+      double v = 0.0;
+      const Num st = parse_number(p, fe, &v);
+      const char* name = names_[i].c_str();
+      const int flen = static_cast<int>(fe - p > 40 ? 40 : fe - p);
+      if (st == Num::Bad)
+        return fail("field %zu (%s): '%.*s' is not a finite number", i + 1, name, flen, p);
+      switch (c.role) {
+        case Role::T:
+          if (st != Num::Ok) return fail("field %zu (t): a time is required", i + 1);
+          out.t = v;
+          break;
+        case Role::Field:
+          if (st == Num::Ok) out.field_ut[c.sensor][c.axis] = v;
+          else field_missing[c.sensor] = true;
+          break;
+        case Role::HeadingRef:
+          if (st == Num::NaN) return fail("field %zu (heading_ref): NaN (leave it empty instead)", i + 1);
+          if (st == Num::Ok) {
+            out.has_heading_ref = true;
+            out.heading_ref_deg = v;
+          }
+          break;
+        case Role::Gyro:
+        case Role::Accel: {
+          if (st == Num::NaN) return fail("field %zu (%s): NaN (leave it empty instead)", i + 1, name);
+          double* dst = c.role == Role::Gyro ? out.gyro_rad_s : out.accel_m_s2;
+          if (st == Num::Ok) dst[c.axis] = v;
+          else (c.role == Role::Gyro ? gyro_empty : accel_empty) |= 1 << c.axis;
+          break;
+        }
+        case Role::Disturbance:
+          if (st == Num::NaN) return fail("field %zu (disturbance_ref): NaN (leave it empty instead)", i + 1);
+          if (st == Num::Ok) {
+            out.has_disturbance_ref = true;
+            out.disturbance_ref_ut = v;
+          }
+          break;
+        case Role::Hofl:
+          if (st == Num::Ok) {
+            if (v != 0.0 && v != 1.0) return fail("field %zu (%s): must be 0 or 1", i + 1, name);
+            if (v == 1.0) out.flags[c.sensor] |= SKEWMAG_SAMPLE_OVERFLOW;
+          } else if (st == Num::NaN) {
+            return fail("field %zu (%s): must be 0 or 1", i + 1, name);
+          }
+          break;
+        case Role::Ignore: break;
+      }
+    }
+    if (!comma) break;
+    p = comma + 1;
+  }
+  if (i + 1 != ncols) return fail("%zu fields, the header has %zu", i + 1, ncols);
+  if (have_prev_t_ && out.t < prev_t_) return fail("t = %.9g goes backwards (previous row %.9g)", out.t, prev_t_);
+  if (columns_.gyro) {
+    if (gyro_empty != 0 && gyro_empty != 7) return fail("gx,gy,gz must be all given or all empty");
+    out.has_gyro = gyro_empty == 0;
+  }
+  if (columns_.accel) {
+    if (accel_empty != 0 && accel_empty != 7) return fail("ax,ay,az must be all given or all empty");
+    out.has_accel = accel_empty == 0;
+    if (out.has_accel && out.accel_m_s2[0] == 0.0 && out.accel_m_s2[1] == 0.0 && out.accel_m_s2[2] == 0.0)
+      return fail("ax,ay,az are all zero (a specific force cannot be zero; leave them empty)");
+  }
+  for (int k = 0; k < out.sensors; ++k)
+    if (field_missing[k]) {
+      out.flags[k] |= SKEWMAG_SAMPLE_MISSING;
+      out.field_ut[k][0] = out.field_ut[k][1] = out.field_ut[k][2] = 0.0;
+    }
+  prev_t_ = out.t;
+  have_prev_t_ = true;
+  *r = out;
+  return SKEWMAG_OK;
+}
+
+// ---------------------------------------------------------------------------
+
+namespace {
+// Fixed-point text of v with `digits` decimals (to_chars: locale-free, exact
+// and the same on every platform for the same double).
+void put_fixed(std::FILE* f, double v, int digits) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, digits);
+  std::fwrite(buf, 1, static_cast<std::size_t>(r.ptr - buf), f);
+}
+// Shortest text that reads back as the same double (exact round trip).
+void put_exact(std::FILE* f, double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  std::fwrite(buf, 1, static_cast<std::size_t>(r.ptr - buf), f);
+}
+}  // namespace
+
+DatasetWriter::~DatasetWriter() { close(); }
+
+skewmag_status DatasetWriter::open(const char* path) {
+  if (!path) return SKEWMAG_ERR_NULL;
+  close();
+  if (!std::strcmp(path, "-")) {
+    open_stream(stdout);
+    return SKEWMAG_OK;
+  }
+  std::FILE* f = std::fopen(path, "wb");
+  if (!f) return SKEWMAG_ERR_IO;
+  open_stream(f);
+  owns_file_ = true;
+  return SKEWMAG_OK;
+}
+
+void DatasetWriter::open_stream(std::FILE* stream) {
+  file_ = stream;
+  owns_file_ = false;
+  header_done_ = false;
+  io_error_ = false;
+}
+
+skewmag_status DatasetWriter::write_metadata(const char* key, const char* value) {
+  if (!file_) return SKEWMAG_ERR_STATE;
+  if (header_done_) return SKEWMAG_ERR_STATE;
+  if (!key || !value) return SKEWMAG_ERR_NULL;
+  if (std::strpbrk(key, ":\n\r") || std::strpbrk(value, "\n\r")) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (std::fprintf(file_, "# %s: %s\n", key, value) < 0) io_error_ = true;
+  return io_error_ ? SKEWMAG_ERR_IO : SKEWMAG_OK;
+}
+
+skewmag_status DatasetWriter::write_header(const Columns& c) {
+  if (!file_) return SKEWMAG_ERR_STATE;
+  if (header_done_) return SKEWMAG_ERR_STATE;
+  if (c.sensors < 1 || c.sensors > SKEWMAG_MAX_SENSORS) return SKEWMAG_ERR_OUT_OF_RANGE;
+  columns_ = c;
+  std::fputs("t", file_);
+  for (int k = 0; k < c.sensors; ++k) std::fprintf(file_, ",m%dx,m%dy,m%dz", k, k, k);
+  if (c.heading_ref) std::fputs(",heading_ref", file_);
+  if (c.gyro) std::fputs(",gx,gy,gz", file_);
+  if (c.accel) std::fputs(",ax,ay,az", file_);
+  if (c.disturbance_ref) std::fputs(",disturbance_ref", file_);
+  if (c.hofl)
+    for (int k = 0; k < c.sensors; ++k) std::fprintf(file_, ",hofl%d", k);
+  if (std::fputc('\n', file_) == EOF) io_error_ = true;
+  header_done_ = true;
+  return io_error_ ? SKEWMAG_ERR_IO : SKEWMAG_OK;
+}
+
+skewmag_status DatasetWriter::write_row(const Record& r) {
+  if (!file_ || !header_done_) return SKEWMAG_ERR_STATE;
+  if (r.sensors != columns_.sensors) return SKEWMAG_ERR_SENSOR_COUNT;
+  if (!std::isfinite(r.t)) return SKEWMAG_ERR_NOT_FINITE;
+  std::FILE* f = file_;
+  put_exact(f, r.t);
+  for (int k = 0; k < r.sensors; ++k) {
+    const bool missing = (r.flags[k] & SKEWMAG_SAMPLE_MISSING) != 0;
+    for (int a = 0; a < 3; ++a) {
+      std::fputc(',', f);
+      if (!missing && std::isfinite(r.field_ut[k][a])) put_exact(f, r.field_ut[k][a]);
+    }
+  }
+  // digits < 0: exact; else fixed with that many decimals.
+  auto opt = [f](bool has, double v, int digits) {
+    std::fputc(',', f);
+    if (!has || !std::isfinite(v)) return;
+    if (digits < 0) put_exact(f, v);
+    else put_fixed(f, v, digits);
+  };
+  if (columns_.heading_ref) opt(r.has_heading_ref, r.heading_ref_deg, -1);
+  if (columns_.gyro)
+    for (int a = 0; a < 3; ++a) opt(r.has_gyro, r.gyro_rad_s[a], 7);
+  if (columns_.accel)
+    for (int a = 0; a < 3; ++a) opt(r.has_accel, r.accel_m_s2[a], 5);
+  if (columns_.disturbance_ref) opt(r.has_disturbance_ref, r.disturbance_ref_ut, 4);
+  if (columns_.hofl)
+    for (int k = 0; k < r.sensors; ++k)
+      std::fputs((r.flags[k] & SKEWMAG_SAMPLE_OVERFLOW) ? ",1" : ",0", f);
+  if (std::fputc('\n', f) == EOF) io_error_ = true;
+  return io_error_ ? SKEWMAG_ERR_IO : SKEWMAG_OK;
+}
+
+skewmag_status DatasetWriter::close() {
+  if (!file_) return SKEWMAG_OK;
+  if (std::fflush(file_) != 0 || std::ferror(file_)) io_error_ = true;
+  if (owns_file_ && std::fclose(file_) != 0) io_error_ = true;
+  file_ = nullptr;
+  owns_file_ = false;
+  const bool bad = io_error_;
+  io_error_ = false;
+  return bad ? SKEWMAG_ERR_IO : SKEWMAG_OK;
+}
+
+}  // namespace skewmag::io

@@ -1,0 +1,136 @@
+// The dataset format (docs/dataset.md): CSV with optional '#' metadata lines,
+// a header row, then one row per sample set:
+//   t, m0x,m0y,m0z, ..., m{n-1}z [, heading_ref] [, gx,gy,gz] [, ax,ay,az]
+//   [, disturbance_ref] [, hofl0..hofl{n-1}] [, any other column, ignored]
+// in any column order. Fields in µT (sensor frames, after the chip's
+// sensitivity adjustment, before hard/soft-iron calibration), angles in
+// degrees, rates in rad/s, specific force in m/s² (platform frame FRD).
+// The reader streams (one reused line buffer; no per-row allocation) and
+// rejects a malformed row with its line number and the reason.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "io/parse_error.hpp"
+#include "skewmag/skewmag.h"
+
+namespace skewmag::io {
+
+// One row: one sample set plus what the optional columns say about it.
+struct Record {
+  double t = 0.0;
+  int sensors = 0;
+  double field_ut[SKEWMAG_MAX_SENSORS][3] = {};
+  std::uint32_t flags[SKEWMAG_MAX_SENSORS] = {};  // SKEWMAG_SAMPLE_*
+  bool has_heading_ref = false;
+  double heading_ref_deg = 0.0;      // magnetic, clockwise from north
+  bool has_gyro = false;
+  double gyro_rad_s[3] = {};
+  bool has_accel = false;
+  double accel_m_s2[3] = {};
+  bool has_disturbance_ref = false;
+  double disturbance_ref_ut = 0.0;   // |disturbing field| at p, µT
+};
+
+// Which optional columns a file has (reader) or gets (writer).
+struct Columns {
+  int sensors = 3;
+  bool heading_ref = false;
+  bool gyro = false;
+  bool accel = false;
+  bool disturbance_ref = false;
+  bool hofl = false;  // per-sensor overflow flag columns hofl{k} (0/1)
+};
+
+struct MetadataEntry {
+  std::string key;
+  std::string value;
+};
+
+class DatasetReader {
+ public:
+  DatasetReader() = default;
+  ~DatasetReader();
+  DatasetReader(const DatasetReader&) = delete;
+  DatasetReader& operator=(const DatasetReader&) = delete;
+
+  // Opens a file ("-" is stdin) and reads the metadata and header lines.
+  // ERR_IO (cannot open), ERR_PARSE (bad header; error() says where).
+  skewmag_status open(const char* path);
+  // The same on a stream the caller owns (not closed by the reader).
+  skewmag_status open_stream(std::FILE* stream);
+
+  // Reads the next row into *r. SKEWMAG_OK with *r filled; ERR_NOT_READY at
+  // the end of the data (not an error); ERR_PARSE for a malformed row (the
+  // reader then stays at that error); ERR_IO for a read error. Blank lines
+  // are not rows and are passed over.
+  skewmag_status next(Record* r);
+
+  const Columns& columns() const { return columns_; }
+  const std::vector<MetadataEntry>& metadata() const { return metadata_; }
+  // The metadata value for key, or nullptr.
+  const char* metadata_value(const char* key) const;
+  const ParseError& error() const { return error_; }
+  long line() const { return line_; }
+
+ private:
+  enum class Role : std::uint8_t { Ignore, T, Field, HeadingRef, Gyro, Accel, Disturbance, Hofl };
+  struct Column {
+    Role role = Role::Ignore;
+    std::uint8_t sensor = 0;
+    std::uint8_t axis = 0;
+  };
+
+  skewmag_status read_header();
+  bool read_line();  // into line_/line_len_; false at EOF or error
+  skewmag_status parse_header(char* text, std::size_t len);
+  skewmag_status fail(const char* fmt, ...) __attribute__((format(printf, 2, 3)));
+
+  std::FILE* file_ = nullptr;
+  bool owns_file_ = false;
+  char* line_buf_ = nullptr;
+  std::size_t line_cap_ = 0;
+  std::size_t line_len_ = 0;
+  long line_ = 0;
+  bool failed_ = false;
+  bool have_prev_t_ = false;
+  double prev_t_ = 0.0;
+  Columns columns_;
+  std::vector<Column> cols_;
+  std::vector<std::string> names_;
+  std::vector<MetadataEntry> metadata_;
+  ParseError error_;
+};
+
+class DatasetWriter {
+ public:
+  DatasetWriter() = default;
+  ~DatasetWriter();
+  DatasetWriter(const DatasetWriter&) = delete;
+  DatasetWriter& operator=(const DatasetWriter&) = delete;
+
+  // Opens `path` ("-" is stdout) for writing. ERR_IO.
+  skewmag_status open(const char* path);
+  // Writes to a caller-owned stream.
+  void open_stream(std::FILE* stream);
+  // Metadata lines "# key: value"; only before write_header.
+  skewmag_status write_metadata(const char* key, const char* value);
+  skewmag_status write_header(const Columns& c);
+  // One row with the columns given to write_header. A sensor flagged
+  // MISSING is written as empty fields.
+  skewmag_status write_row(const Record& r);
+  // Flushes and closes (when owned). ERR_IO if any write failed.
+  skewmag_status close();
+
+ private:
+  std::FILE* file_ = nullptr;
+  bool owns_file_ = false;
+  bool header_done_ = false;
+  bool io_error_ = false;
+  Columns columns_;
+};
+
+}  // namespace skewmag::io

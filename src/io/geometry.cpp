@@ -1,0 +1,185 @@
+#include "io/geometry.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+namespace skewmag::io {
+
+namespace {
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+const char* skip_space(const char* p, const char* end) {
+  while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+  return p;
+}
+
+bool next_token(const char*& p, const char* end, const char** tok, std::size_t* len) {
+  p = skip_space(p, end);
+  if (p >= end) return false;
+  const char* s = p;
+  while (p < end && *p != ' ' && *p != '\t' && *p != '\r') ++p;
+  *tok = s;
+  *len = static_cast<std::size_t>(p - s);
+  return true;
+}
+
+bool parse_double(const char* s, std::size_t n, double* v) {
+  if (n > 0 && *s == '+') ++s, --n;
+  const auto r = std::from_chars(s, s + n, *v);
+  return r.ec == std::errc() && r.ptr == s + n && std::isfinite(*v);
+}
+}  // namespace
+
+skewmag_status geometry_preset(skewmag_mounting_preset preset, int sensors, double radius_m,
+                               Geometry* out) {
+  if (!out) return SKEWMAG_ERR_NULL;
+  if (!std::isfinite(radius_m) || radius_m < 0.0) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (sensors < 2 || sensors > SKEWMAG_MAX_SENSORS) return SKEWMAG_ERR_OUT_OF_RANGE;
+  Geometry g;
+  g.sensors = sensors;
+  const skewmag_status st =
+      skewmag_mounting_preset_rotations(preset, static_cast<uint32_t>(sensors), g.rotation);
+  if (st != SKEWMAG_OK) return st;
+  for (int k = 0; k < sensors; ++k) {
+    double az = 180.0 + 360.0 * k / sensors;
+    if (preset == SKEWMAG_MOUNTING_PAPER) az = (k == 0 ? 180.0 : k == 1 ? -60.0 : 60.0);
+    g.position_m[k][0] = radius_m * std::cos(az * kDeg);
+    g.position_m[k][1] = radius_m * std::sin(az * kDeg);
+    g.position_m[k][2] = 0.0;
+  }
+  *out = g;
+  return SKEWMAG_OK;
+}
+
+skewmag_status geometry_parse(const char* text, Geometry* out, ParseError* err) {
+  if (!text || !out) return SKEWMAG_ERR_NULL;
+  ParseError local;
+  ParseError& e = err ? *err : local;
+  Geometry g;
+  bool seen[SKEWMAG_MAX_SENSORS] = {};
+  bool have_magic = false;
+  long line_no = 0;
+  const char* p = text;
+  const char* const text_end = text + std::strlen(text);
+  while (p < text_end) {
+    ++line_no;
+    const char* eol = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(text_end - p)));
+    const char* end = eol ? eol : text_end;
+    const char* hash = static_cast<const char*>(std::memchr(p, '#', static_cast<std::size_t>(end - p)));
+    const char* line_end = hash ? hash : end;
+    const char* q = p;
+    p = eol ? eol + 1 : text_end;
+    const char* tok;
+    std::size_t len;
+    if (!next_token(q, line_end, &tok, &len)) continue;  // blank or comment
+    if (!have_magic) {
+      const char* ver;
+      std::size_t vlen;
+      if (!(len == 16 && !std::memcmp(tok, "skewmag-geometry", 16)) ||
+          !next_token(q, line_end, &ver, &vlen) || !(vlen == 1 && *ver == '1')) {
+        e.set(line_no, "expected the first line 'skewmag-geometry 1'");
+        return SKEWMAG_ERR_PARSE;
+      }
+      have_magic = true;
+      if (next_token(q, line_end, &tok, &len)) {
+        e.set(line_no, "unexpected text after 'skewmag-geometry 1'");
+        return SKEWMAG_ERR_PARSE;
+      }
+      continue;
+    }
+    if (!(len == 6 && !std::memcmp(tok, "sensor", 6))) {
+      e.set(line_no, "expected 'sensor K r00 ... r22 px py pz', got '%.*s'", static_cast<int>(len), tok);
+      return SKEWMAG_ERR_PARSE;
+    }
+    double v[13];
+    int count = 0;
+    while (next_token(q, line_end, &tok, &len)) {
+      if (count == 13) {
+        e.set(line_no, "too many numbers (expected K, 9 rotation entries, 3 position entries)");
+        return SKEWMAG_ERR_PARSE;
+      }
+      if (!parse_double(tok, len, &v[count])) {
+        e.set(line_no, "'%.*s' is not a finite number", static_cast<int>(len), tok);
+        return SKEWMAG_ERR_PARSE;
+      }
+      ++count;
+    }
+    if (count != 13) {
+      e.set(line_no, "expected 13 numbers after 'sensor' (K, 9 rotation, 3 position), got %d", count);
+      return SKEWMAG_ERR_PARSE;
+    }
+    if (v[0] != std::floor(v[0]) || v[0] < 0 || v[0] >= SKEWMAG_MAX_SENSORS) {
+      e.set(line_no, "sensor index %g is not an integer in 0..%d", v[0], SKEWMAG_MAX_SENSORS - 1);
+      return SKEWMAG_ERR_PARSE;
+    }
+    const int k = static_cast<int>(v[0]);
+    if (seen[k]) {
+      e.set(line_no, "sensor %d is given twice", k);
+      return SKEWMAG_ERR_PARSE;
+    }
+    seen[k] = true;
+    for (int i = 0; i < 9; ++i) g.rotation[k][i] = v[1 + i];
+    for (int i = 0; i < 3; ++i) g.position_m[k][i] = v[10 + i];
+    if (skewmag_rotation_check(g.rotation[k]) != SKEWMAG_OK) {
+      e.set(line_no, "sensor %d: the rotation is not orthonormal with determinant +1", k);
+      return SKEWMAG_ERR_PARSE;
+    }
+    g.sensors = g.sensors > k + 1 ? g.sensors : k + 1;
+  }
+  if (!have_magic) {
+    e.set(line_no, "empty geometry (expected 'skewmag-geometry 1')");
+    return SKEWMAG_ERR_PARSE;
+  }
+  if (g.sensors < 2) {
+    e.set(line_no, "a geometry needs at least 2 sensors");
+    return SKEWMAG_ERR_PARSE;
+  }
+  for (int k = 0; k < g.sensors; ++k)
+    if (!seen[k]) {
+      e.set(line_no, "sensor %d is missing (sensors must be numbered 0..%d)", k, g.sensors - 1);
+      return SKEWMAG_ERR_PARSE;
+    }
+  *out = g;
+  return SKEWMAG_OK;
+}
+
+skewmag_status geometry_read_file(const char* path, Geometry* out, ParseError* err) {
+  if (!path || !out) return SKEWMAG_ERR_NULL;
+  std::FILE* f = std::fopen(path, "rb");
+  if (!f) {
+    if (err) err->set(0, "cannot open '%s'", path);
+    return SKEWMAG_ERR_IO;
+  }
+  std::string text;
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+  const bool bad = std::ferror(f) != 0;
+  std::fclose(f);
+  if (bad) {
+    if (err) err->set(0, "cannot read '%s'", path);
+    return SKEWMAG_ERR_IO;
+  }
+  return geometry_parse(text.c_str(), out, err);
+}
+
+skewmag_status geometry_from_spec(const char* spec, int sensors, Geometry* out, ParseError* err) {
+  if (!spec || !out) return SKEWMAG_ERR_NULL;
+  if (!std::strcmp(spec, "paper")) {
+    const skewmag_status st = geometry_preset(SKEWMAG_MOUNTING_PAPER, sensors, kDefaultSensorRadiusM, out);
+    if (st != SKEWMAG_OK && err) err->set(0, "the paper geometry has exactly 3 sensors, not %d", sensors);
+    return st;
+  }
+  if (!std::strcmp(spec, "tetrahedron")) {
+    const skewmag_status st =
+        geometry_preset(SKEWMAG_MOUNTING_TETRAHEDRON, sensors, kDefaultSensorRadiusM, out);
+    if (st != SKEWMAG_OK && err) err->set(0, "tetrahedron needs 2..%d sensors, not %d", SKEWMAG_MAX_SENSORS, sensors);
+    return st;
+  }
+  return geometry_read_file(spec, out, err);
+}
+
+}  // namespace skewmag::io

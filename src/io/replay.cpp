@@ -1,0 +1,106 @@
+#include "io/replay.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace skewmag::io {
+
+double heading_error_deg(double est, double ref) {
+  double d = std::fmod(est - ref, 360.0);
+  if (d < -180.0) d += 360.0;
+  if (d >= 180.0) d -= 360.0;
+  return d;
+}
+
+void HeadingErrorStats::add(double est, double ref) {
+  const double e = heading_error_deg(est, ref);
+  ++samples;
+  sum += e;
+  sum_sq += e * e;
+  if (std::abs(e) > max_abs) max_abs = std::abs(e);
+}
+
+void HeadingErrorStats::merge(const HeadingErrorStats& o) {
+  samples += o.samples;
+  sum += o.sum;
+  sum_sq += o.sum_sq;
+  if (o.max_abs > max_abs) max_abs = o.max_abs;
+}
+
+double HeadingErrorStats::rmse_deg() const {
+  return samples ? std::sqrt(sum_sq / static_cast<double>(samples)) : 0.0;
+}
+double HeadingErrorStats::mean_deg() const {
+  return samples ? sum / static_cast<double>(samples) : 0.0;
+}
+
+namespace {
+const MethodInfo kMethods[] = {
+    {"raw", SKEWMAG_METHOD_RAW, "one sensor's heading, no fusion (the paper's naive estimate)"},
+    {"kalman", SKEWMAG_METHOD_KALMAN, "linear Kalman filter over all sensors' normalised axes"},
+    {"correlation", SKEWMAG_METHOD_CORRELATION,
+     "the paper's correlation-weighted fusion (Eq. 7, 11-15), window --window"},
+};
+}  // namespace
+
+const MethodInfo* methods(std::size_t* count) {
+  if (count) *count = sizeof kMethods / sizeof kMethods[0];
+  return kMethods;
+}
+
+const MethodInfo* find_method(const char* name) {
+  if (!name) return nullptr;
+  for (const MethodInfo& m : kMethods)
+    if (!std::strcmp(m.name, name)) return &m;
+  return nullptr;
+}
+
+Replayer::~Replayer() { skewmag_fusion_destroy(fusion_); }
+
+skewmag_status Replayer::init(const ReplayOptions& o, int sensors) {
+  if (sensors != o.geometry.sensors) return SKEWMAG_ERR_SENSOR_COUNT;
+  skewmag_fusion_config c;
+  skewmag_fusion_config_default(&c);
+  c.method = o.method;
+  c.sensor_count = static_cast<uint32_t>(sensors);
+  c.window = o.window;
+  c.declination_deg = o.declination_deg;
+  for (int k = 0; k < sensors; ++k) std::memcpy(c.mounting[k], o.geometry.rotation[k], sizeof c.mounting[k]);
+  skewmag_fusion* f = nullptr;
+  const skewmag_status st = skewmag_fusion_create(&c, &f);
+  if (st != SKEWMAG_OK) return st;
+  skewmag_fusion_destroy(fusion_);
+  fusion_ = f;
+  use_accel_ = o.use_accel;
+  sensors_ = sensors;
+  stats_ = HeadingErrorStats{};
+  return SKEWMAG_OK;
+}
+
+skewmag_status Replayer::step(const Record& r, skewmag_output* out) {
+  if (!fusion_) return SKEWMAG_ERR_STATE;
+  if (r.sensors != sensors_) return SKEWMAG_ERR_SENSOR_COUNT;
+  skewmag_sample_set s;
+  std::memset(&s, 0, sizeof s);
+  s.struct_size = sizeof s;
+  s.sensor_count = static_cast<uint32_t>(r.sensors);
+  s.t = r.t;
+  for (int k = 0; k < r.sensors; ++k) {
+    std::memcpy(s.field_ut[k], r.field_ut[k], sizeof s.field_ut[k]);
+    s.flags[k] = r.flags[k];
+  }
+  if (use_accel_ && r.has_accel) {
+    s.has_accel = 1;
+    std::memcpy(s.accel, r.accel_m_s2, sizeof s.accel);
+  }
+  skewmag_output o;
+  std::memset(&o, 0, sizeof o);
+  o.struct_size = sizeof o;
+  const skewmag_status st = skewmag_fusion_update(fusion_, &s, &o);
+  if (st != SKEWMAG_OK) return st;
+  if (r.has_heading_ref) stats_.add(o.magnetic_heading_deg, r.heading_ref_deg);
+  if (out) *out = o;
+  return SKEWMAG_OK;
+}
+
+}  // namespace skewmag::io

@@ -1,0 +1,69 @@
+// Replaying a dataset through the library's fusion (the C API, as any host
+// would), and the heading-error statistics the benchmark and `replay
+// --summary` report.
+#pragma once
+
+#include <cstddef>
+
+#include "io/dataset.hpp"
+#include "io/geometry.hpp"
+#include "skewmag/skewmag.h"
+
+namespace skewmag::io {
+
+// est − ref wrapped to [−180, 180) degrees.
+double heading_error_deg(double estimate_deg, double reference_deg);
+
+// Running RMSE / max / mean of wrapped heading errors.
+struct HeadingErrorStats {
+  std::size_t samples = 0;
+  double sum = 0.0;
+  double sum_sq = 0.0;
+  double max_abs = 0.0;
+
+  void add(double estimate_deg, double reference_deg);
+  void merge(const HeadingErrorStats& o);
+  double rmse_deg() const;
+  double mean_deg() const;
+};
+
+// The methods `replay --method` knows, in listing order. Later methods
+// append here.
+struct MethodInfo {
+  const char* name;
+  skewmag_method method;
+  const char* summary;
+};
+const MethodInfo* methods(std::size_t* count);
+const MethodInfo* find_method(const char* name);
+
+struct ReplayOptions {
+  skewmag_method method = SKEWMAG_METHOD_CORRELATION;
+  unsigned window = SKEWMAG_WINDOW_PAPER_LONG;
+  Geometry geometry;                // rotations used as the fusion's mounting
+  double declination_deg = 0.0;
+  bool use_accel = true;            // pass ax,ay,az for tilt compensation
+};
+
+class Replayer {
+ public:
+  Replayer() = default;
+  ~Replayer();
+  Replayer(const Replayer&) = delete;
+  Replayer& operator=(const Replayer&) = delete;
+
+  // Creates the fusion for `sensors` sensors (must equal the geometry's).
+  skewmag_status init(const ReplayOptions& o, int sensors);
+  // Fuses one record; when it has heading_ref, the magnetic heading's error
+  // goes into stats().
+  skewmag_status step(const Record& r, skewmag_output* out);
+  const HeadingErrorStats& stats() const { return stats_; }
+
+ private:
+  skewmag_fusion* fusion_ = nullptr;
+  bool use_accel_ = true;
+  int sensors_ = 0;
+  HeadingErrorStats stats_;
+};
+
+}  // namespace skewmag::io

@@ -1,0 +1,100 @@
+#include "sim/sensor_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace skewmag::sim {
+
+namespace {
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kG = 9.80665;
+
+Vec3 normal3(Rng& r, double sigma) { return Vec3(r.normal(), r.normal(), r.normal()) * sigma; }
+
+// Exact discretisation of a first-order Gauss–Markov process of steady-state
+// σ and time constant τ over dt: x ← φ·x + σ·√(1−φ²)·w, φ = e^(−dt/τ).
+void gauss_markov_step(Vec3& x, double sigma, double tau, double dt, Rng& r) {
+  if (!(sigma > 0.0) || !(tau > 0.0) || !(dt > 0.0)) return;
+  const double phi = std::exp(-dt / tau);
+  x = phi * x + normal3(r, sigma * std::sqrt(1.0 - phi * phi));
+}
+}  // namespace
+
+Ak8963Model::Ak8963Model(const MagErrorParams& p, std::uint64_t seed, std::uint64_t stream)
+    : p_(p), rng_(seed, stream) {
+  // Draw order is fixed: it is part of the reproducibility contract.
+  Mat3 m = Mat3::Identity();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (i != j) m(i, j) = rng_.normal() * p_.misalignment_sigma_deg * kDeg;
+  Mat3 s = Mat3::Identity();
+  for (int i = 0; i < 3; ++i) s(i, i) = 1.0 + rng_.normal() * p_.scale_sigma;
+  gain_ = s * m;
+  bias_static_ = p_.bias_constant_ut;
+  for (int i = 0; i < 3; ++i) bias_static_[i] += rng_.normal(p_.bias_rc_mean_ut, p_.bias_rc_sigma_ut);
+  const int lo = std::min(p_.asa_min, p_.asa_max), hi = std::max(p_.asa_min, p_.asa_max);
+  for (int i = 0; i < 3; ++i) {
+    const int asa = lo + static_cast<int>(std::floor(rng_.uniform() * (hi - lo + 1)));
+    asa_[i] = std::min(asa, hi);
+    asa_factor_[i] = (asa_[i] + 128) / 256.0;  // RM §5.13
+  }
+  // Stationary processes start in their steady state, the random walk at 0.
+  gm_ = normal3(rng_, p_.gm_sigma_ut);
+  const double q = kBiasInstabilityScale * p_.bias_instability_ut;
+  for (Vec3& b : bi_) b = normal3(rng_, q);
+}
+
+Vec3 Ak8963Model::dynamic_bias() const {
+  Vec3 b = gm_ + rw_;
+  for (const Vec3& x : bi_) b += x;
+  return b;
+}
+
+void Ak8963Model::advance(double dt) {
+  if (!(dt > 0.0)) return;
+  gauss_markov_step(gm_, p_.gm_sigma_ut, p_.gm_tau_s, dt, rng_);
+  rw_ += normal3(rng_, p_.rw_ut_per_sqrt_s * std::sqrt(dt));
+  const double q = kBiasInstabilityScale * p_.bias_instability_ut;
+  double tau = 1.0;
+  for (Vec3& b : bi_) {
+    gauss_markov_step(b, q, tau, dt, rng_);
+    tau *= 4.0;
+  }
+}
+
+Ak8963Model::Reading Ak8963Model::measure(const Vec3& b_sensor_ut, double dt) {
+  advance(dt);
+  // Eq. 7's model of one sensor: S·M·B + b + W.
+  const Vec3 h = gain_ * b_sensor_ut + bias_static_ + dynamic_bias() + normal3(rng_, p_.white_sigma_ut);
+  Reading r;
+  r.overflow = std::abs(h[0]) + std::abs(h[1]) + std::abs(h[2]) >= kAk8963HoflSumUt;
+  for (int i = 0; i < 3; ++i) {
+    if (!p_.quantise) {
+      r.field_ut[i] = std::clamp(h[i], -kAk8963MaxCount * kAk8963LsbUt * asa_factor_[i],
+                                 kAk8963MaxCount * kAk8963LsbUt * asa_factor_[i]);
+      continue;
+    }
+    // The element sees the field through its own sensitivity (1/f of nominal).
+    double count = std::nearbyint(h[i] / (kAk8963LsbUt * asa_factor_[i]));
+    count = std::clamp(count, -double(kAk8963MaxCount), double(kAk8963MaxCount));
+    // count·0.15·(ASA+128)/256 as one rounding of an exact integer ratio, so
+    // the logged decimal is short and exact.
+    r.field_ut[i] = count * 15.0 * (asa_[i] + 128) / 25600.0;
+  }
+  return r;
+}
+
+ImuModel::ImuModel(const ImuErrorParams& p, std::uint64_t seed, std::uint64_t stream)
+    : p_(p), rng_(seed, stream) {
+  gyro_bias_ = normal3(rng_, p_.gyro_bias_sigma_dps * kDeg);
+  accel_bias_ = normal3(rng_, p_.accel_bias_sigma_mg * 1e-3 * kG);
+}
+
+void ImuModel::measure(const Vec3& omega, const Vec3& f, double dt, Vec3* gyro, Vec3* accel) {
+  if (dt > 0.0) gyro_bias_ += normal3(rng_, p_.gyro_bias_rw_dps_rts * kDeg * std::sqrt(dt));
+  const double bw = std::sqrt(p_.bandwidth_hz);
+  *gyro = omega + gyro_bias_ + normal3(rng_, p_.gyro_noise_density_dps_rthz * kDeg * bw);
+  *accel = f + accel_bias_ + normal3(rng_, p_.accel_noise_density_ug_rthz * 1e-6 * kG * bw);
+}
+
+}  // namespace skewmag::sim

@@ -1,0 +1,198 @@
+// The dataset reader and writer: round trip and the reader's rejections.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "io/dataset.hpp"
+
+using namespace skewmag::io;
+
+namespace {
+// A reader over an in-memory text (fmemopen keeps the file machinery real).
+struct TextReader {
+  std::string text;
+  std::FILE* f = nullptr;
+  DatasetReader r;
+  explicit TextReader(std::string t) : text(std::move(t)) {
+    f = fmemopen(text.data(), text.size(), "r");
+  }
+  ~TextReader() {
+    if (f) std::fclose(f);
+  }
+  skewmag_status open() { return r.open_stream(f); }
+};
+
+const char* kHeader = "t,m0x,m0y,m0z,m1x,m1y,m1z,heading_ref\n";
+
+// The first failing row's status and line, reading everything.
+skewmag_status read_all(DatasetReader& r, long* rows) {
+  Record rec;
+  skewmag_status st;
+  *rows = 0;
+  while ((st = r.next(&rec)) == SKEWMAG_OK) ++*rows;
+  return st;
+}
+
+void expect_rejected(const std::string& body, long line, const char* reason_part) {
+  TextReader t(std::string(kHeader) + body);
+  ASSERT_EQ(t.open(), SKEWMAG_OK);
+  long rows = 0;
+  EXPECT_EQ(read_all(t.r, &rows), SKEWMAG_ERR_PARSE) << body;
+  EXPECT_EQ(t.r.error().line, line) << body;
+  EXPECT_NE(std::strstr(t.r.error().message, reason_part), nullptr)
+      << "message: " << t.r.error().message << " wanted: " << reason_part;
+}
+}  // namespace
+
+TEST(DatasetIo, ReadsMetadataHeaderAndRows) {
+  TextReader t(
+      "# scenario: test\n# note without colon\n"
+      "t, m0x,m0y,m0z,m1x,m1y,m1z, heading_ref,extra,gx,gy,gz,ax,ay,az,disturbance_ref,hofl1\n"
+      "0.00,1,2,3,4,5,6,90.5,foo,0.1,0.2,0.3,0,0,-9.81,1.5,0\r\n"
+      "\n"
+      "0.01,+1e1,-2.5,3,,,,,bar,,,,,,,,1\n");
+  ASSERT_EQ(t.open(), SKEWMAG_OK);
+  EXPECT_STREQ(t.r.metadata_value("scenario"), "test");
+  EXPECT_EQ(t.r.metadata().size(), 2u);
+  const Columns& c = t.r.columns();
+  EXPECT_EQ(c.sensors, 2);
+  EXPECT_TRUE(c.heading_ref && c.gyro && c.accel && c.disturbance_ref && c.hofl);
+  Record r;
+  ASSERT_EQ(t.r.next(&r), SKEWMAG_OK);
+  EXPECT_EQ(r.sensors, 2);
+  EXPECT_DOUBLE_EQ(r.field_ut[1][2], 6.0);
+  EXPECT_TRUE(r.has_heading_ref);
+  EXPECT_DOUBLE_EQ(r.heading_ref_deg, 90.5);
+  EXPECT_TRUE(r.has_gyro && r.has_accel && r.has_disturbance_ref);
+  EXPECT_DOUBLE_EQ(r.accel_m_s2[2], -9.81);
+  EXPECT_EQ(r.flags[0] | r.flags[1], 0u);
+  ASSERT_EQ(t.r.next(&r), SKEWMAG_OK);  // the blank line is passed over
+  EXPECT_EQ(t.r.line(), 6);
+  EXPECT_DOUBLE_EQ(r.field_ut[0][0], 10.0);
+  EXPECT_EQ(r.flags[1], SKEWMAG_SAMPLE_MISSING | SKEWMAG_SAMPLE_OVERFLOW);  // empty + hofl1
+  EXPECT_FALSE(r.has_heading_ref || r.has_gyro || r.has_accel || r.has_disturbance_ref);
+  EXPECT_EQ(t.r.next(&r), SKEWMAG_ERR_NOT_READY);
+}
+
+TEST(DatasetIo, NanFieldMeansMissing) {
+  TextReader t(std::string(kHeader) + "0,nan,nan,nan,1,2,3,0\n");
+  ASSERT_EQ(t.open(), SKEWMAG_OK);
+  Record r;
+  ASSERT_EQ(t.r.next(&r), SKEWMAG_OK);
+  EXPECT_EQ(r.flags[0], SKEWMAG_SAMPLE_MISSING);
+  EXPECT_EQ(r.field_ut[0][0], 0.0);
+}
+
+TEST(DatasetIo, RejectsMalformedRowsWithLineNumbers) {
+  // Line 1 is the header; bodies start at line 2.
+  expect_rejected("0,1,2,3,4,5,6,0\n0.01,1,2,x3,4,5,6,0\n", 3, "m0z");
+  expect_rejected("0,1,2,3,4,5,6\n", 2, "7 fields");
+  expect_rejected("0,1,2,3,4,5,6,0,9\n", 2, "more than");
+  expect_rejected("0.5,1,2,3,4,5,6,0\n0.4,1,2,3,4,5,6,0\n", 3, "backwards");
+  expect_rejected(",1,2,3,4,5,6,0\n", 2, "time is required");
+  expect_rejected("0,1,2,3,4,5,inf,0\n", 2, "not a finite number");
+  expect_rejected("0,1,2,3,4,5,6,nan\n", 2, "heading_ref");
+  expect_rejected("0,1,2,3,4,5,6,0\n# late comment\n", 3, "metadata must come first");
+  expect_rejected("0,1,2,3,4,5,6,1.2.3\n", 2, "not a finite number");
+}
+
+TEST(DatasetIo, StaysFailedAfterAnError) {
+  TextReader t(std::string(kHeader) + "bad,1,2,3,4,5,6,0\n0,1,2,3,4,5,6,0\n");
+  ASSERT_EQ(t.open(), SKEWMAG_OK);
+  Record r;
+  EXPECT_EQ(t.r.next(&r), SKEWMAG_ERR_PARSE);
+  EXPECT_EQ(t.r.next(&r), SKEWMAG_ERR_PARSE);  // never skips past the bad row
+}
+
+TEST(DatasetIo, RejectsBadHeaders) {
+  struct Case {
+    const char* text;
+    const char* reason;
+  } cases[] = {
+      {"m0x,m0y,m0z\n", "no 't'"},
+      {"t,heading_ref\n", "no magnetometer"},
+      {"t,m0x,m0y\n", "m0z"},
+      {"t,m0x,m0y,m0z,m2x,m2y,m2z\n", "m1x"},
+      {"t,m0x,m0y,m0z,gx,gy\n", "gx,gy,gz"},
+      {"t,m0x,m0y,m0z,ax\n", "ax,ay,az"},
+      {"t,t,m0x,m0y,m0z\n", "twice"},
+      {"t,m0x,m0y,m0z,hofl3\n", "hofl3"},
+      {"# only metadata\n", "no header"},
+  };
+  for (const Case& c : cases) {
+    TextReader t(c.text);
+    EXPECT_EQ(t.open(), SKEWMAG_ERR_PARSE) << c.text;
+    EXPECT_NE(std::strstr(t.r.error().message, c.reason), nullptr) << c.text << " -> " << t.r.error().message;
+  }
+}
+
+TEST(DatasetIo, RejectsPartialGyroAndZeroAccel) {
+  TextReader t("t,m0x,m0y,m0z,gx,gy,gz,ax,ay,az\n0,1,2,3,0.1,,0.3,0,0,-9.8\n");
+  ASSERT_EQ(t.open(), SKEWMAG_OK);
+  Record r;
+  EXPECT_EQ(t.r.next(&r), SKEWMAG_ERR_PARSE);
+  EXPECT_NE(std::strstr(t.r.error().message, "gx,gy,gz"), nullptr);
+  TextReader z("t,m0x,m0y,m0z,ax,ay,az\n0,1,2,3,0,0,0\n");
+  ASSERT_EQ(z.open(), SKEWMAG_OK);
+  EXPECT_EQ(z.r.next(&r), SKEWMAG_ERR_PARSE);
+  EXPECT_EQ(z.r.error().line, 2);
+}
+
+TEST(DatasetIo, WriterRoundTrip) {
+  char* buf = nullptr;
+  std::size_t len = 0;
+  std::FILE* f = open_memstream(&buf, &len);
+  ASSERT_NE(f, nullptr);
+  DatasetWriter w;
+  w.open_stream(f);
+  ASSERT_EQ(w.write_metadata("scenario", "unit"), SKEWMAG_OK);
+  EXPECT_EQ(w.write_metadata("bad:key", "x"), SKEWMAG_ERR_INVALID_ARGUMENT);
+  Columns c;
+  c.sensors = 3;
+  c.heading_ref = c.gyro = c.accel = c.disturbance_ref = c.hofl = true;
+  ASSERT_EQ(w.write_header(c), SKEWMAG_OK);
+  EXPECT_EQ(w.write_metadata("late", "x"), SKEWMAG_ERR_STATE);
+  Record in[3];
+  for (int i = 0; i < 3; ++i) {
+    Record& r = in[i];
+    r.t = 0.01 * i;
+    r.sensors = 3;
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) r.field_ut[k][a] = 0.15 * (100 * k + 10 * a + i) - 20.0;
+    r.has_heading_ref = r.has_gyro = r.has_accel = r.has_disturbance_ref = true;
+    r.heading_ref_deg = 359.25 - i;
+    r.gyro_rad_s[2] = 0.5236;
+    r.accel_m_s2[2] = -9.80665;
+    r.disturbance_ref_ut = 3.25;
+  }
+  in[1].flags[2] = SKEWMAG_SAMPLE_MISSING;
+  in[2].flags[0] = SKEWMAG_SAMPLE_OVERFLOW;
+  for (const Record& r : in) ASSERT_EQ(w.write_row(r), SKEWMAG_OK);
+  Record wrong = in[0];
+  wrong.sensors = 2;
+  EXPECT_EQ(w.write_row(wrong), SKEWMAG_ERR_SENSOR_COUNT);
+  ASSERT_EQ(w.close(), SKEWMAG_OK);
+  std::fclose(f);
+
+  TextReader t(std::string(buf, len));
+  std::free(buf);
+  ASSERT_EQ(t.open(), SKEWMAG_OK);
+  EXPECT_STREQ(t.r.metadata_value("scenario"), "unit");
+  Record r;
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_EQ(t.r.next(&r), SKEWMAG_OK) << t.r.error().message;
+    EXPECT_NEAR(r.t, in[i].t, 1e-12);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(r.flags[k], in[i].flags[k]);
+      if (in[i].flags[k] & SKEWMAG_SAMPLE_MISSING) continue;
+      for (int a = 0; a < 3; ++a) EXPECT_NEAR(r.field_ut[k][a], in[i].field_ut[k][a], 1e-6);
+    }
+    EXPECT_NEAR(r.heading_ref_deg, in[i].heading_ref_deg, 1e-9);
+    EXPECT_NEAR(r.accel_m_s2[2], -9.80665, 1e-9);
+    EXPECT_NEAR(r.gyro_rad_s[2], 0.5236, 1e-9);
+    EXPECT_NEAR(r.disturbance_ref_ut, 3.25, 1e-9);
+  }
+  EXPECT_EQ(t.r.next(&r), SKEWMAG_ERR_NOT_READY);
+}

@@ -1,0 +1,170 @@
+// Scenarios and the simulator: the geometry of the physics (each sensor at
+// its own place), the reference columns and the motion profiles.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "sim/scenario.hpp"
+
+using namespace skewmag;
+using namespace skewmag::sim;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+void make_ideal(SimulationSpec& s) {
+  MagErrorParams& p = s.mag;
+  p.bias_rc_sigma_ut = p.gm_sigma_ut = p.rw_ut_per_sqrt_s = p.bias_instability_ut = 0;
+  p.white_sigma_ut = p.scale_sigma = p.misalignment_sigma_deg = 0;
+  p.asa_min = p.asa_max = 128;
+  p.quantise = false;
+  s.imu.gyro_noise_density_dps_rthz = s.imu.gyro_bias_sigma_dps = s.imu.gyro_bias_rw_dps_rts = 0;
+  s.imu.accel_noise_density_ug_rthz = s.imu.accel_bias_sigma_mg = 0;
+}
+
+std::vector<io::Record> run(const SimulationSpec& s, std::uint64_t seed) {
+  std::vector<io::Record> out;
+  simulate(s, seed, [&](const io::Record& r) {
+    out.push_back(r);
+    return true;
+  });
+  return out;
+}
+
+io::Geometry paper() {
+  io::Geometry g;
+  EXPECT_EQ(io::geometry_preset(SKEWMAG_MOUNTING_PAPER, 3, io::kDefaultSensorRadiusM, &g), SKEWMAG_OK);
+  return g;
+}
+
+// Sensor k's field rotated into the platform frame.
+Vec3 platform_field(const io::Record& r, const io::Geometry& g, int k) {
+  Vec3 v;
+  for (int i = 0; i < 3; ++i)
+    v[i] = g.rotation[k][i * 3] * r.field_ut[k][0] + g.rotation[k][i * 3 + 1] * r.field_ut[k][1] +
+           g.rotation[k][i * 3 + 2] * r.field_ut[k][2];
+  return v;
+}
+}  // namespace
+
+TEST(SimScenario, EveryScenarioRunsAndIsFinite) {
+  ASSERT_GE(scenarios().size(), 5u);
+  for (const ScenarioInfo& info : scenarios()) {
+    SimulationSpec s;
+    ASSERT_EQ(make_scenario(info.name, 1, paper(), &s), SKEWMAG_OK) << info.name;
+    s.duration_s = 2.0;
+    const auto recs = run(s, 1);
+    ASSERT_EQ(recs.size(), 200u) << info.name;
+    for (const io::Record& r : recs) {
+      for (int k = 0; k < 3; ++k)
+        for (int a = 0; a < 3; ++a) ASSERT_TRUE(std::isfinite(r.field_ut[k][a])) << info.name;
+      ASSERT_TRUE(r.has_heading_ref && r.has_gyro && r.has_accel && r.has_disturbance_ref);
+      ASSERT_GE(r.heading_ref_deg, 0.0);
+      ASSERT_LT(r.heading_ref_deg, 360.0);
+    }
+    if (!info.perturbed) {
+      EXPECT_EQ(recs.back().disturbance_ref_ut, 0.0) << info.name;
+    }
+  }
+  SimulationSpec s;
+  EXPECT_EQ(make_scenario("no-such-scenario", 1, paper(), &s), SKEWMAG_ERR_INVALID_ARGUMENT);
+}
+
+TEST(SimScenario, CleanFieldIsTheSameAtEverySensorAndMatchesTheReference) {
+  SimulationSpec s;
+  const io::Geometry g = paper();
+  ASSERT_EQ(make_scenario("turntable-clean", 1, g, &s), SKEWMAG_OK);
+  make_ideal(s);
+  s.duration_s = 30.0;
+  const EarthField e = s.scene.earth;
+  for (const io::Record& r : run(s, 1)) {
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 b = platform_field(r, g, k);
+      EXPECT_NEAR(b.norm(), e.total_ut, 1e-9);
+      // Level platform: magnetic heading atan2(-By, Bx) equals heading_ref.
+      double h = std::atan2(-b.y(), b.x()) * 180.0 / kPi;
+      if (h < 0) h += 360.0;
+      double d = std::fmod(h - r.heading_ref_deg + 540.0, 360.0) - 180.0;
+      EXPECT_NEAR(d, 0.0, 1e-7) << r.t;
+      EXPECT_NEAR(b.z(), e.total_ut * std::sin(e.inclination_deg * kPi / 180), 1e-9);
+    }
+    EXPECT_NEAR(r.accel_m_s2[2], -9.80665, 1e-12);
+  }
+}
+
+TEST(SimScenario, ANearMagnetGivesEachSensorADifferentField) {
+  SimulationSpec s;
+  const io::Geometry g = paper();
+  ASSERT_EQ(make_scenario("turntable-magnet", 1, g, &s), SKEWMAG_OK);
+  make_ideal(s);
+  s.duration_s = 1.0;
+  const auto recs = run(s, 1);
+  const io::Record& r = recs.front();
+  double spread = 0.0;
+  for (int k = 1; k < 3; ++k) spread = std::max(spread, (platform_field(r, g, k) - platform_field(r, g, 0)).norm());
+  // 0.22 A·m² at 0.12 m: a gradient of ~3·B/r over the 20 mm radius.
+  EXPECT_GT(spread, 3.0);
+  EXPECT_GT(r.disturbance_ref_ut, 10.0);
+  EXPECT_LT(r.disturbance_ref_ut, 40.0);
+}
+
+TEST(SimScenario, TurntableProfileAndGyro) {
+  Turntable tt(Turntable::standard_profile(), 20.0);
+  EXPECT_NEAR(tt.at(0.0).yaw_rad * 180 / kPi, 20.0, 1e-9);
+  EXPECT_NEAR(tt.at(6.0).yaw_rad * 180 / kPi, 20.0 + 180.0, 1e-9);   // half of the first sweep
+  EXPECT_NEAR(tt.at(6.0).yaw_rate_rad_s * 180 / kPi, 30.0, 1e-9);
+  EXPECT_NEAR(tt.at(13.0).yaw_rate_rad_s, 0.0, 1e-12);               // dwell
+  EXPECT_NEAR(tt.at(20.0).yaw_rate_rad_s * 180 / kPi, -30.0, 1e-9);  // back
+  // After the four steps: +360 −360 +360 ⇒ 20° + 360°.
+  EXPECT_NEAR(tt.at(44.0).yaw_rad * 180 / kPi, 380.0, 1e-9);
+  // The rate is the derivative of the yaw everywhere (numerically).
+  for (double t = 0.3; t < 128.0; t += 0.77) {
+    const double d = (tt.at(t + 1e-5).yaw_rad - tt.at(t - 1e-5).yaw_rad) / 2e-5;
+    EXPECT_NEAR(d, tt.at(t).yaw_rate_rad_s, 1e-5) << t;
+  }
+}
+
+TEST(SimScenario, CorridorStaysBetweenTheWallsAndHeadsAlongItsTrack) {
+  CorridorPath p;
+  CorridorDrive drive(p);
+  const double az = p.axis_azimuth_deg * kPi / 180;
+  for (double t = 0.0; t < 150.0; t += 0.25) {
+    const PlatformState st = drive.at(t);
+    const double across = -st.position_m.x() * std::sin(az) + st.position_m.y() * std::cos(az);
+    EXPECT_LT(std::abs(across), 1.0) << t;
+    const Vec3 v = (drive.position(t + 1e-3) - drive.position(t - 1e-3)) / 2e-3;
+    EXPECT_NEAR(std::remainder(std::atan2(v.y(), v.x()) - st.yaw_rad, 2 * kPi), 0.0, 1e-6);
+    EXPECT_LT(st.accel_ned_m_s2.norm(), 1.0) << t;  // gentle driving
+  }
+  // On the first leg the robot heads along the corridor.
+  EXPECT_NEAR(drive.at(4.0).yaw_rad, az, 0.2);
+}
+
+TEST(SimScenario, CorridorDisturbanceIsBuildingSized) {
+  SimulationSpec s;
+  ASSERT_EQ(make_scenario("corridor", 3, paper(), &s), SKEWMAG_OK);
+  s.duration_s = 60.0;
+  double sq = 0, mx = 0;
+  const auto recs = run(s, 3);
+  for (const io::Record& r : recs) {
+    sq += r.disturbance_ref_ut * r.disturbance_ref_ut;
+    mx = std::max(mx, r.disturbance_ref_ut);
+  }
+  const double rms = std::sqrt(sq / static_cast<double>(recs.size()));
+  // Indoor anomalies of a few µT, peaks up to tens of µT.
+  EXPECT_GT(rms, 0.5);
+  EXPECT_LT(mx, 60.0);
+}
+
+TEST(SimScenario, SeedsChangeTheNoiseNotTheMotion) {
+  SimulationSpec s;
+  ASSERT_EQ(make_scenario("turntable-clean", 1, paper(), &s), SKEWMAG_OK);
+  s.duration_s = 1.0;
+  const auto a = run(s, 5), b = run(s, 5), c = run(s, 6);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(std::memcmp(a[i].field_ut, b[i].field_ut, sizeof a[i].field_ut), 0);
+    EXPECT_EQ(a[i].heading_ref_deg, c[i].heading_ref_deg);
+  }
+  EXPECT_NE(std::memcmp(a[10].field_ut, c[10].field_ut, sizeof a[10].field_ut), 0);
+}

@@ -1,0 +1,112 @@
+// `skewmag bench-accuracy`: the Table II comparison on the standard
+// simulated scenarios, the paper's figures beside ours.
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "command.hpp"
+#include "sim/bench.hpp"
+
+namespace {
+
+namespace sim = skewmag::sim;
+
+void usage(std::FILE* to) {
+  std::fprintf(to,
+               "usage: skewmag bench-accuracy [--seed N] [--runs N] [--duration S]\n"
+               "                              [--geometry paper|tetrahedron|GEOMETRY_FILE]\n\n"
+               "Simulates the standard scenarios (runs seeds N, N+1, ... each; default seed 1,\n"
+               "3 runs), replays raw, kalman and correlation (lambda 10 and 50) through the\n"
+               "library and prints heading RMSEs shaped like the paper's Table II:\n"
+               "'no perturbation' pools turntable-clean, 'with perturbation' pools\n"
+               "turntable-magnet, magnet-pass and ferromagnetic. A per-scenario table\n"
+               "(with the corridor) follows.\n");
+}
+
+int run_bench_accuracy(int argc, char** argv) {
+  sim::BenchOptions o;
+  for (int i = 1; i < argc; ++i) {
+    const char* a = argv[i];
+    const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
+    char* end = nullptr;
+    errno = 0;
+    if (!std::strcmp(a, "--help") || !std::strcmp(a, "-h")) {
+      usage(stdout);
+      return 0;
+    } else if (!std::strcmp(a, "--seed") && v) {
+      const unsigned long long s = std::strtoull(v, &end, 10);
+      if (errno || *end || *v == '-') {
+        std::fprintf(stderr, "skewmag bench-accuracy: bad --seed '%s'\n", v);
+        return 2;
+      }
+      o.seed = s;
+      ++i;
+    } else if (!std::strcmp(a, "--runs") && v) {
+      const long r = std::strtol(v, &end, 10);
+      if (errno || *end || r < 1 || r > 1000) {
+        std::fprintf(stderr, "skewmag bench-accuracy: --runs wants 1..1000, not '%s'\n", v);
+        return 2;
+      }
+      o.runs = static_cast<int>(r);
+      ++i;
+    } else if (!std::strcmp(a, "--duration") && v) {
+      const double d = std::strtod(v, &end);
+      if (*end || !(d > 0.0) || d > 1e5) {
+        std::fprintf(stderr, "skewmag bench-accuracy: bad --duration '%s'\n", v);
+        return 2;
+      }
+      o.duration_s = d;
+      ++i;
+    } else if (!std::strcmp(a, "--geometry") && v) {
+      o.geometry = v;
+      ++i;
+    } else {
+      std::fprintf(stderr, "skewmag bench-accuracy: unknown or incomplete option '%s'\n", a);
+      usage(stderr);
+      return 2;
+    }
+  }
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  sim::BenchResult r;
+  skewmag::io::ParseError err;
+  const skewmag_status st = sim::run_accuracy_bench(o, &r, &err, [tty](double f) {
+    if (tty) std::fprintf(stderr, "\rbenchmark %3.0f%%", 100.0 * f);
+  });
+  if (tty) std::fprintf(stderr, "\r                \r");
+  if (st != SKEWMAG_OK) {
+    std::fprintf(stderr, "skewmag bench-accuracy: %s%s%s\n", skewmag_strerror(st), err.message[0] ? ": " : "",
+                 err.message);
+    return 1;
+  }
+  const auto& methods = sim::bench_methods();
+  std::printf("Heading RMSE in degrees (Table II shape). geometry %s, seeds %llu..%llu, %d run(s) per scenario\n\n",
+              o.geometry.c_str(), static_cast<unsigned long long>(o.seed),
+              static_cast<unsigned long long>(o.seed + static_cast<std::uint64_t>(o.runs) - 1), o.runs);
+  std::printf("%-22s | %-21s | %-21s\n", "", "No Perturbation", "With Perturbation");
+  std::printf("%-22s | %10s %10s | %10s %10s\n", "Heading Estimation", "ours", "paper", "ours", "paper");
+  std::printf("-----------------------+-----------------------+----------------------\n");
+  for (std::size_t m = 0; m < methods.size(); ++m)
+    std::printf("%-22s | %10.2f %10.2f | %10.2f %10.2f\n", methods[m].label, r.clean[m].rmse_deg(),
+                methods[m].paper_clean_deg, r.perturbed[m].rmse_deg(), methods[m].paper_perturbed_deg);
+  std::printf("\nPer scenario (RMSE / max |error|, degrees; disturbance |B| at p: rms / max, uT):\n");
+  std::printf("%-17s %13s", "scenario", "disturbance");
+  for (const auto& m : methods) std::printf(" | %-20.20s", m.label);
+  std::printf("\n");
+  for (const auto& s : r.scenarios) {
+    std::printf("%-17s %6.1f/%6.1f", s.name.c_str(), s.disturbance_rms_ut, s.disturbance_max_ut);
+    for (std::size_t m = 0; m < methods.size(); ++m)
+      std::printf(" | %8.2f / %9.2f", s.per_method[m].rmse_deg(), s.per_method[m].max_abs);
+    std::printf("\n");
+  }
+  return 0;
+}
+
+}  // namespace
+
+SKEWMAG_COMMAND("bench-accuracy", "Table II: heading RMSE of every method on the standard scenarios",
+                run_bench_accuracy);

@@ -1,0 +1,255 @@
+// `skewmag replay FILE --method M`: runs a dataset through the library's
+// fusion and writes the heading per sample, or a JSON summary.
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "command.hpp"
+#include "io/dataset.hpp"
+#include "io/geometry.hpp"
+#include "io/replay.hpp"
+
+namespace {
+
+namespace io = skewmag::io;
+
+void usage(std::FILE* to) {
+  std::fprintf(to,
+               "usage: skewmag replay FILE --method METHOD [--window N]\n"
+               "                      [--geometry paper|tetrahedron|GEOMETRY_FILE] [--declination DEG]\n"
+               "                      [--no-tilt] [--out FILE] [--summary]\n"
+               "       skewmag replay --list-methods\n\n"
+               "Fuses every row of a dataset (docs/dataset.md; FILE - is stdin) and writes\n"
+               "t,heading_deg,magnetic_heading_deg,status[,heading_ref,error_deg] to --out\n"
+               "(stdout by default). --summary prints one JSON object instead (or as well,\n"
+               "with --out): samples, rmse_deg, max_abs_err_deg, mean_err_deg against\n"
+               "heading_ref (errors wrapped to +-180; the magnetic heading is compared).\n"
+               "--window: lambda for correlation (default 50). --geometry: the mountings\n"
+               "(default: the file's '# sensorK:' metadata, else paper for 3 sensors,\n"
+               "tetrahedron otherwise). --declination: added to heading_deg (default 0).\n"
+               "--no-tilt: ignore ax,ay,az (treat the platform as level).\n");
+}
+
+void json_string(std::FILE* f, const char* s) {
+  std::fputc('"', f);
+  for (; *s; ++s) {
+    const unsigned char c = static_cast<unsigned char>(*s);
+    if (c == '"' || c == '\\') std::fprintf(f, "\\%c", c);
+    else if (c < 0x20) std::fprintf(f, "\\u%04x", c);
+    else std::fputc(c, f);
+  }
+  std::fputc('"', f);
+}
+
+void print_error(const char* what, const io::ParseError& e) {
+  if (e.line) std::fprintf(stderr, "skewmag replay: %s: line %ld: %s\n", what, e.line, e.message);
+  else std::fprintf(stderr, "skewmag replay: %s: %s\n", what, e.message);
+}
+
+// The geometry written by `skewmag simulate` as '# sensorK: R(9) p(3)'.
+bool geometry_from_metadata(const io::DatasetReader& r, io::Geometry* g) {
+  std::string text = "skewmag-geometry 1\n";
+  for (int k = 0; k < r.columns().sensors; ++k) {
+    char key[24];
+    std::snprintf(key, sizeof key, "sensor%d", k);
+    const char* v = r.metadata_value(key);
+    if (!v) return false;
+    text += "sensor " + std::to_string(k) + " " + v + "\n";
+  }
+  return io::geometry_parse(text.c_str(), g, nullptr) == SKEWMAG_OK && g->sensors == r.columns().sensors;
+}
+
+int run_replay(int argc, char** argv) {
+  std::string file, out, geometry, method_name;
+  unsigned window = SKEWMAG_WINDOW_PAPER_LONG;
+  double declination = 0.0;
+  bool summary = false, no_tilt = false;
+  for (int i = 1; i < argc; ++i) {
+    const char* a = argv[i];
+    auto value = [&](const char* opt) -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "skewmag replay: %s needs a value\n", opt);
+        return nullptr;
+      }
+      return argv[++i];
+    };
+    if (!std::strcmp(a, "--help") || !std::strcmp(a, "-h")) {
+      usage(stdout);
+      return 0;
+    } else if (!std::strcmp(a, "--list-methods")) {
+      std::size_t n = 0;
+      const io::MethodInfo* m = io::methods(&n);
+      for (std::size_t k = 0; k < n; ++k) std::printf("%s\n", m[k].name);
+      return 0;
+    } else if (!std::strcmp(a, "--method")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      method_name = v;
+    } else if (!std::strcmp(a, "--window")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      char* end = nullptr;
+      errno = 0;
+      const long w = std::strtol(v, &end, 10);
+      if (errno || *end || w < long(SKEWMAG_WINDOW_MIN) || w > long(SKEWMAG_WINDOW_MAX)) {
+        std::fprintf(stderr, "skewmag replay: --window wants an integer %u..%u, not '%s'\n",
+                     SKEWMAG_WINDOW_MIN, SKEWMAG_WINDOW_MAX, v);
+        return 2;
+      }
+      window = static_cast<unsigned>(w);
+    } else if (!std::strcmp(a, "--geometry")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      geometry = v;
+    } else if (!std::strcmp(a, "--declination")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      char* end = nullptr;
+      declination = std::strtod(v, &end);
+      if (*end || !std::isfinite(declination) || declination < -180.0 || declination > 180.0) {
+        std::fprintf(stderr, "skewmag replay: --declination wants degrees in [-180, 180], not '%s'\n", v);
+        return 2;
+      }
+    } else if (!std::strcmp(a, "--out")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      out = v;
+    } else if (!std::strcmp(a, "--summary")) {
+      summary = true;
+    } else if (!std::strcmp(a, "--no-tilt")) {
+      no_tilt = true;
+    } else if (a[0] == '-' && a[1] != '\0') {
+      std::fprintf(stderr, "skewmag replay: unknown option '%s'\n", a);
+      usage(stderr);
+      return 2;
+    } else if (file.empty()) {
+      file = a;
+    } else {
+      std::fprintf(stderr, "skewmag replay: unexpected argument '%s'\n", a);
+      return 2;
+    }
+  }
+  if (file.empty() || method_name.empty()) {
+    usage(stderr);
+    return 2;
+  }
+  const io::MethodInfo* method = io::find_method(method_name.c_str());
+  if (!method) {
+    std::fprintf(stderr, "skewmag replay: unknown method '%s' (see --list-methods)\n", method_name.c_str());
+    return 2;
+  }
+
+  io::DatasetReader reader;
+  skewmag_status st = reader.open(file.c_str());
+  if (st != SKEWMAG_OK) {
+    print_error(file.c_str(), reader.error());
+    return 1;
+  }
+  const int n = reader.columns().sensors;
+  io::ReplayOptions ro;
+  ro.method = method->method;
+  ro.window = window;
+  ro.declination_deg = declination;
+  ro.use_accel = !no_tilt;
+  std::string geometry_used = geometry;
+  if (!geometry.empty()) {
+    io::ParseError perr;
+    if (io::geometry_from_spec(geometry.c_str(), n, &ro.geometry, &perr) != SKEWMAG_OK) {
+      print_error(geometry.c_str(), perr);
+      return 1;
+    }
+    if (ro.geometry.sensors != n) {
+      std::fprintf(stderr, "skewmag replay: the geometry has %d sensors, the file %d\n", ro.geometry.sensors, n);
+      return 1;
+    }
+  } else if (geometry_from_metadata(reader, &ro.geometry)) {
+    geometry_used = "file metadata";
+  } else {
+    geometry_used = n == 3 ? "paper" : "tetrahedron";
+    io::ParseError perr;
+    if (io::geometry_from_spec(geometry_used.c_str(), n, &ro.geometry, &perr) != SKEWMAG_OK) {
+      print_error(file.c_str(), perr);
+      return 1;
+    }
+  }
+  io::Replayer rp;
+  if ((st = rp.init(ro, n)) != SKEWMAG_OK) {
+    std::fprintf(stderr, "skewmag replay: cannot create the fusion: %s\n", skewmag_strerror(st));
+    return 1;
+  }
+
+  std::FILE* rows = nullptr;
+  bool own_rows = false;
+  if (!out.empty() && out != "-") {
+    rows = std::fopen(out.c_str(), "wb");
+    if (!rows) {
+      std::fprintf(stderr, "skewmag replay: cannot write '%s': %s\n", out.c_str(), std::strerror(errno));
+      return 1;
+    }
+    own_rows = true;
+  } else if (!summary || out == "-") {
+    rows = stdout;
+  }
+  const bool ref = reader.columns().heading_ref;
+  if (rows) {
+    std::fprintf(rows, "t,heading_deg,magnetic_heading_deg,status%s\n", ref ? ",heading_ref,error_deg" : "");
+  }
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  io::Record rec;
+  skewmag_output o;
+  long count = 0;
+  while ((st = reader.next(&rec)) == SKEWMAG_OK) {
+    if ((st = rp.step(rec, &o)) != SKEWMAG_OK) {
+      std::fprintf(stderr, "skewmag replay: %s: line %ld: the fusion refused the row: %s\n", file.c_str(),
+                   reader.line(), skewmag_strerror(st));
+      if (own_rows) std::fclose(rows);
+      return 1;
+    }
+    ++count;
+    if (rows) {
+      std::fprintf(rows, "%.4f,%.4f,%.4f,%u", o.t, o.heading_deg, o.magnetic_heading_deg, o.status);
+      if (ref) {
+        if (rec.has_heading_ref)
+          std::fprintf(rows, ",%.4f,%.4f", rec.heading_ref_deg,
+                       io::heading_error_deg(o.magnetic_heading_deg, rec.heading_ref_deg));
+        else
+          std::fputs(",,", rows);
+      }
+      std::fputc('\n', rows);
+    }
+    if (tty && count % 20000 == 0) std::fprintf(stderr, "\rreplayed %ld rows", count);
+  }
+  if (tty && count >= 20000) std::fprintf(stderr, "\r                          \r");
+  if (own_rows && std::fclose(rows) != 0) {
+    std::fprintf(stderr, "skewmag replay: cannot write '%s'\n", out.c_str());
+    return 1;
+  }
+  if (st != SKEWMAG_ERR_NOT_READY) {
+    print_error(file.c_str(), reader.error());
+    return 1;
+  }
+  if (summary) {
+    const io::HeadingErrorStats& s = rp.stats();
+    std::printf("{\"file\":");
+    json_string(stdout, file.c_str());
+    std::printf(",\"method\":\"%s\",\"window\":%u,\"geometry\":", method->name, window);
+    json_string(stdout, geometry_used.c_str());
+    std::printf(",\"rows\":%ld,\"samples\":%zu", count, s.samples);
+    if (s.samples)
+      std::printf(",\"rmse_deg\":%.4f,\"max_abs_err_deg\":%.4f,\"mean_err_deg\":%.4f", s.rmse_deg(), s.max_abs,
+                  s.mean_deg());
+    else
+      std::printf(",\"rmse_deg\":null,\"max_abs_err_deg\":null,\"mean_err_deg\":null");
+    std::printf("}\n");
+  }
+  return 0;
+}
+
+}  // namespace
+
+SKEWMAG_COMMAND("replay", "fuse a dataset with one method; per-sample headings or a JSON summary", run_replay);
