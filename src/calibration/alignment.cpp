@@ -1,0 +1,136 @@
+#include "calibration/alignment.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+namespace skewmag::calibration {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+// σ₂/σ₁ below which the field took (nearly) one direction only.
+constexpr double kMinDeterminacy = 1e-3;
+constexpr int kMaxIterations = 100;
+constexpr double kConverged = 1e-13;  // change of Q (max-abs) per sweep
+}  // namespace
+
+void JointMoments::reset(int sensors, bool with_reference) {
+  sensors_ = sensors;
+  with_reference_ = with_reference;
+  count_ = 0;
+  for (auto& row : cross_)
+    for (auto& m : row) m.setZero();
+  for (auto& s : sum_) s.setZero();
+}
+
+void JointMoments::add(const Vec3* m, const Vec3* ref) {
+  const int slots = sensors_ + (with_reference_ ? 1 : 0);
+  auto slot = [&](int k) -> const Vec3& { return k < sensors_ ? m[k] : *ref; };
+  for (int j = 0; j < slots; ++j) {
+    const Vec3& a = slot(j);
+    sum_[j] += a;
+    for (int k = j; k < slots; ++k) cross_[j][k].noalias() += a * slot(k).transpose();
+  }
+  ++count_;
+}
+
+Mat3 nearest_rotation(const Mat3& b, Vec3* singular_values) {
+  Eigen::JacobiSVD<Mat3> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  if (singular_values) *singular_values = svd.singularValues();
+  Mat3 d = Mat3::Identity();
+  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  return svd.matrixU() * d * svd.matrixV().transpose();
+}
+
+double rotation_angle_deg(const Mat3& r) {
+  const double c = std::clamp((r.trace() - 1.0) * 0.5, -1.0, 1.0);
+  return std::acos(c) * 180.0 / kPi;
+}
+
+AlignmentResult solve_alignment(const JointMoments& jm, const SensorModel* sensors) {
+  AlignmentResult out;
+  const int n = jm.sensors();
+  for (int k = 0; k < kMaxSensors; ++k) out.misalignment[k].setIdentity();
+  if (jm.count() < 10) {
+    out.why = "fewer than 10 complete sample sets (every sensor valid at once) for the alignment";
+    return out;
+  }
+  int used = 0;
+  for (int k = 0; k < n; ++k) used += sensors[k].use ? 1 : 0;
+  if (!jm.with_reference() && used < 2) {
+    out.why = "alignment to the other sensors needs at least two sensors with a 3-D fit";
+    return out;
+  }
+  if (used == 0) {
+    out.why = "no sensor has a 3-D fit to align";
+    return out;
+  }
+
+  // Calibrated cross moments C_jk = Σ c_j c_kᵀ; the reference slot r = n
+  // has c_r = ref (W = I, b = 0).
+  const double count = static_cast<double>(jm.count());
+  auto w_of = [&](int k) -> Mat3 { return k < n ? sensors[k].soft_iron : Mat3::Identity(); };
+  auto b_of = [&](int k) -> Vec3 { return k < n ? sensors[k].hard_iron_ut : Vec3::Zero(); };
+  auto calibrated_cross = [&](int j, int k) -> Mat3 {
+    const Vec3 bj = b_of(j), bk = b_of(k);
+    const Mat3 raw = jm.cross(j, k) - bj * jm.sum(k).transpose() - jm.sum(j) * bk.transpose() +
+                     count * bj * bk.transpose();
+    return w_of(j) * raw * w_of(k).transpose();
+  };
+
+  Mat3 q[kMaxSensors];
+  for (auto& m : q) m.setIdentity();
+  Vec3 sv[kMaxSensors];
+  if (jm.with_reference()) {
+    for (int k = 0; k < n; ++k) {
+      if (!sensors[k].use) continue;
+      q[k] = nearest_rotation(sensors[k].mounting.transpose() * calibrated_cross(n, k), &sv[k]);
+    }
+  } else {
+    Mat3 c[kMaxSensors][kMaxSensors];
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k)
+        if (sensors[j].use && sensors[k].use && j != k) c[j][k] = calibrated_cross(j, k);
+    // Gauss–Seidel sweeps: each sensor to the mean of the others' current
+    // platform-frame fields; the fixed point makes them all agree.
+    for (int it = 0; it < kMaxIterations; ++it) {
+      double change = 0.0;
+      for (int k = 0; k < n; ++k) {
+        if (!sensors[k].use) continue;
+        Mat3 b = Mat3::Zero();
+        for (int j = 0; j < n; ++j)
+          if (j != k && sensors[j].use) b += sensors[j].mounting * q[j] * c[j][k];
+        const Mat3 next = nearest_rotation(sensors[k].mounting.transpose() * b, &sv[k]);
+        change = std::max(change, (next - q[k]).cwiseAbs().maxCoeff());
+        q[k] = next;
+      }
+      if (change < kConverged) break;
+    }
+    // Remove the common rotation G: in the platform frame sensor k's error
+    // is E_k = R_k Q_k R_kᵀ; choose G so that the mean of G E_k is I.
+    Mat3 sum_e = Mat3::Zero();
+    for (int k = 0; k < n; ++k)
+      if (sensors[k].use) sum_e += sensors[k].mounting * q[k] * sensors[k].mounting.transpose();
+    const Mat3 g = nearest_rotation(sum_e).transpose();
+    for (int k = 0; k < n; ++k)
+      if (sensors[k].use) q[k] = sensors[k].mounting.transpose() * g * sensors[k].mounting * q[k];
+  }
+  for (int k = 0; k < n; ++k) {
+    if (!sensors[k].use) continue;
+    out.determinacy[k] = sv[k](0) > 0.0 ? sv[k](1) / sv[k](0) : 0.0;
+    if (!(out.determinacy[k] >= kMinDeterminacy)) {
+      out.why = "the field took one direction only during the log: the rotation about it is not "
+                "determined";
+      for (int i = 0; i < kMaxSensors; ++i) out.misalignment[i].setIdentity();
+      return out;
+    }
+    out.misalignment[k] = q[k];
+    out.correction_deg[k] = rotation_angle_deg(q[k]);
+  }
+  out.ok = true;
+  return out;
+}
+
+}  // namespace skewmag::calibration
