@@ -274,3 +274,19 @@ TEST(Ak8963Parse, FlagsAndRejections) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST_F(DriverTest, ProbeReadsOnlyWia) {
+  std::uint8_t wia = 0;
+  EXPECT_EQ(skewmag_ak8963_probe(&transport, A, &wia), SKEWMAG_OK);
+  EXPECT_EQ(wia, 0x48);
+  EXPECT_EQ(skewmag_ak8963_probe(&transport, 0x0D, &wia), SKEWMAG_ERR_BUS);
+  ASSERT_EQ(skewmag_simbus_inject_fault(bus, A, SKEWMAG_SIM_FAULT_WRONG_WIA, 1, 0x31), SKEWMAG_OK);
+  EXPECT_EQ(skewmag_ak8963_probe(&transport, A, &wia), SKEWMAG_ERR_DEVICE_ID);
+  EXPECT_EQ(wia, 0x31);
+  EXPECT_EQ(chip_stats(A).resets, 0u);  // nothing written
+  EXPECT_EQ(skewmag_ak8963_probe(nullptr, A, &wia), SKEWMAG_ERR_NULL);
+}
+
+}  // namespace

@@ -168,6 +168,14 @@ typedef struct skewmag_ak8963_s skewmag_ak8963;
 /* Defaults above with struct_size set. Errors: ERR_NULL. */
 SKEWMAG_API skewmag_status skewmag_ak8963_config_default(skewmag_ak8963_config *config);
 
+/* Looks for an AK8963 at `addr` without writing anything: one read of WIA.
+ * SKEWMAG_OK when it reads 0x48 (an AK8975 reads 0x48 as well);
+ * ERR_DEVICE_ID when something else answered (*wia, if not NULL, receives
+ * the value); ERR_BUS/ERR_TIMEOUT when nobody answered. Also ERR_NULL,
+ * ERR_STRUCT_SIZE, ERR_INVALID_ARGUMENT (transport or address above 0x7F). */
+SKEWMAG_API skewmag_status skewmag_ak8963_probe(const skewmag_transport *transport, uint8_t addr,
+                                                uint8_t *wia);
+
 /* Bytes and alignment of a driver handle in caller memory. Errors: ERR_NULL. */
 SKEWMAG_API skewmag_status skewmag_ak8963_size(size_t *size, size_t *alignment);
 

@@ -139,6 +139,17 @@ skewmag_status skewmag_ak8963_config_default(skewmag_ak8963_config* config) {
   SKEWMAG_CATCH_ALL
 }
 
+skewmag_status skewmag_ak8963_probe(const skewmag_transport* transport, uint8_t addr, uint8_t* wia) {
+  SKEWMAG_TRY {
+    skewmag_transport t;
+    const skewmag_status st = read_transport(transport, &t);
+    if (st != SKEWMAG_OK) return st;
+    if (addr > 0x7F) return SKEWMAG_ERR_INVALID_ARGUMENT;
+    return sd::ak8963_probe(t, addr, wia);
+  }
+  SKEWMAG_CATCH_ALL
+}
+
 skewmag_status skewmag_ak8963_size(size_t* size, size_t* alignment) {
   SKEWMAG_TRY {
     if (!size || !alignment) return SKEWMAG_ERR_NULL;

@@ -43,6 +43,14 @@ skewmag_status parse_burst(const std::uint8_t b[8], std::uint32_t output_bits,
   return SKEWMAG_OK;
 }
 
+skewmag_status ak8963_probe(const skewmag_transport& t, std::uint8_t addr, std::uint8_t* wia) {
+  std::uint8_t v = 0;
+  const skewmag_status st = t.read_regs(t.ctx, addr, r::WIA, &v, 1);
+  if (st != SKEWMAG_OK) return st;
+  if (wia) *wia = v;
+  return v == r::WIA_VALUE ? SKEWMAG_OK : SKEWMAG_ERR_DEVICE_ID;
+}
+
 Ak8963::Ak8963(const skewmag_transport& transport, std::uint8_t addr, const Ak8963Config& config)
     : transport_(transport), addr_(addr), config_(config) {}
 

@@ -54,6 +54,10 @@ void self_test_limits(std::uint32_t output_bits, double low[3], double high[3]);
 skewmag_status parse_burst(const std::uint8_t burst[8], std::uint32_t output_bits,
                            const std::uint8_t asa[3], Ak8963Sample* out);
 
+// One WIA read, no write: OK (0x48), ERR_DEVICE_ID (other value), or the
+// transfer's error.
+skewmag_status ak8963_probe(const skewmag_transport& t, std::uint8_t addr, std::uint8_t* wia);
+
 class Ak8963 {
  public:
   Ak8963(const skewmag_transport& transport, std::uint8_t addr, const Ak8963Config& config);

@@ -10,6 +10,10 @@ double TurntableField::yaw_deg(double t_s) const {
   return y;
 }
 
+double TurntableField::declination_deg() const {
+  return std::atan2(earth_ned_ut[1], earth_ned_ut[0]) * 180.0 / 3.14159265358979323846;
+}
+
 void TurntableField::field(void* ctx, double t_s, double out[3]) {
   const auto& f = *static_cast<const TurntableField*>(ctx);
   const double psi = f.yaw_deg(t_s) * 3.14159265358979323846 / 180.0;

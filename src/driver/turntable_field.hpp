@@ -14,6 +14,8 @@ struct TurntableField {
   double mounting[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 
   double yaw_deg(double t_s) const;
+  // The declination of earth_ned_ut, degrees east.
+  double declination_deg() const;
   // B_sensor = R_kᵀ · Rz(yaw)ᵀ · B_ned, µT; a skewmag_field_fn with ctx = this.
   static void field(void* ctx, double t_s, double field_ut[3]);
 };

@@ -1,0 +1,207 @@
+// `skewmag run`: streams fused headings from three AK8963s, on a real I²C
+// bus or on simulated chips. Parses arguments, wires library objects, prints.
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
+#include "command.hpp"
+#include "driver/turntable_field.hpp"
+#include "skewmag/skewmag.h"
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+void usage(std::FILE* to) {
+  std::fprintf(to,
+               "usage: skewmag run (--bus /dev/i2c-N [--mpu9250 ADDR] | --sim [--realtime] [--rate-deg-s R]\n"
+               "                   [--noise UT]) [--addr A,B,C] [--duration S] [--rate HZ] [--every N]\n"
+               "                   [--method correlation|kalman|raw] [--declination DEG]\n\n"
+               "Reads three AK8963s (continuous 100 Hz, 16-bit) at the acquisition rate, fuses each\n"
+               "sample set (the paper's mounting, Table I) and prints one line per N sets:\n"
+               "  t_s heading_deg magnetic_heading_deg valid_mask status [truth_deg]\n\n"
+               "  --bus DEV        a Linux i2c-dev node; --mpu9250 ADDR enables an MPU-9250's bypass first\n"
+               "  --sim            three simulated chips at 0x0C,0x0D,0x0E on a level turntable in the\n"
+               "                   Earth field; runs at the simulated clock's pace (as fast as the host)\n"
+               "                   unless --realtime; prints the true heading as a last column\n"
+               "  --rate-deg-s R   turntable rate for --sim (default 20)\n"
+               "  --noise UT       chip noise for --sim, µT rms (default 0.3)\n"
+               "  --addr A,B,C     chip addresses (default 0x0C,0x0D,0x0E)\n"
+               "  --duration S     seconds to run (default 10; 0 = until Ctrl-C)\n"
+               "  --rate HZ        acquisition rate (default 100)\n"
+               "  --every N        print every Nth set (default 10)\n"
+               "  --method M       fusion method (default correlation)\n"
+               "  --declination D  degrees east, added to the magnetic heading (default: 0, or the\n"
+               "                   simulated field's own for --sim)\n");
+}
+
+bool parse_addrs(const char* s, std::uint8_t out[3]) {
+  char* end = nullptr;
+  for (int k = 0; k < 3; ++k) {
+    const long v = std::strtol(s, &end, 0);
+    if (end == s || v < 0 || v > 0x7F) return false;
+    out[k] = static_cast<std::uint8_t>(v);
+    if (k < 2) {
+      if (*end != ',') return false;
+      s = end + 1;
+    }
+  }
+  return *end == '\0';
+}
+
+int run_run(int argc, char** argv) {
+  const char* bus_path = nullptr;
+  long mpu = -1;
+  bool sim = false, realtime = false;
+  double duration = 10.0, rate = 100.0, table_rate = 20.0, noise = 0.3, declination = 0.0;
+  bool declination_given = false;
+  long every = 10;
+  std::uint8_t addrs[3] = {0x0C, 0x0D, 0x0E};
+  skewmag_method method = SKEWMAG_METHOD_CORRELATION;
+  for (int i = 1; i < argc; ++i) {
+    const char* a = argv[i];
+    const bool more = i + 1 < argc;
+    if (!std::strcmp(a, "--help") || !std::strcmp(a, "-h")) {
+      usage(stdout);
+      return 0;
+    } else if (!std::strcmp(a, "--bus") && more) {
+      bus_path = argv[++i];
+    } else if (!std::strcmp(a, "--mpu9250") && more) {
+      mpu = std::strtol(argv[++i], nullptr, 0);
+    } else if (!std::strcmp(a, "--sim")) {
+      sim = true;
+    } else if (!std::strcmp(a, "--realtime")) {
+      realtime = true;
+    } else if (!std::strcmp(a, "--duration") && more) {
+      duration = std::strtod(argv[++i], nullptr);
+    } else if (!std::strcmp(a, "--rate") && more) {
+      rate = std::strtod(argv[++i], nullptr);
+    } else if (!std::strcmp(a, "--rate-deg-s") && more) {
+      table_rate = std::strtod(argv[++i], nullptr);
+    } else if (!std::strcmp(a, "--noise") && more) {
+      noise = std::strtod(argv[++i], nullptr);
+    } else if (!std::strcmp(a, "--declination") && more) {
+      declination = std::strtod(argv[++i], nullptr);
+      declination_given = true;
+    } else if (!std::strcmp(a, "--every") && more) {
+      every = std::strtol(argv[++i], nullptr, 10);
+    } else if (!std::strcmp(a, "--addr") && more) {
+      if (!parse_addrs(argv[++i], addrs)) {
+        std::fprintf(stderr, "skewmag run: --addr wants three addresses, e.g. 0x0C,0x0D,0x0E\n");
+        return 2;
+      }
+    } else if (!std::strcmp(a, "--method") && more) {
+      const char* m = argv[++i];
+      if (!std::strcmp(m, "correlation")) method = SKEWMAG_METHOD_CORRELATION;
+      else if (!std::strcmp(m, "kalman")) method = SKEWMAG_METHOD_KALMAN;
+      else if (!std::strcmp(m, "raw")) method = SKEWMAG_METHOD_RAW;
+      else {
+        std::fprintf(stderr, "skewmag run: unknown method '%s'\n", m);
+        return 2;
+      }
+    } else {
+      std::fprintf(stderr, "skewmag run: unexpected argument '%s'\n", a);
+      usage(stderr);
+      return 2;
+    }
+  }
+  if (sim == (bus_path != nullptr) || !(duration >= 0) || every < 1) {
+    usage(stderr);
+    return 2;
+  }
+
+  skewmag_transport t;
+  t.struct_size = sizeof t;
+  skewmag_simbus* simbus = nullptr;
+  skewmag_linux_i2c* i2c = nullptr;
+  skewmag::driver::TurntableField fields[3];
+  skewmag_status st = SKEWMAG_OK;
+  if (sim) {
+    double r[3][9];
+    skewmag_mounting_preset_rotations(SKEWMAG_MOUNTING_PAPER, 3, r);
+    skewmag_simchip_config chip;
+    skewmag_simchip_config_default(&chip);
+    chip.noise_ut = noise;
+    st = skewmag_simbus_create(&simbus);
+    for (int k = 0; k < 3 && st == SKEWMAG_OK; ++k) {
+      fields[k].rate_deg_s = table_rate;
+      for (int i = 0; i < 9; ++i) fields[k].mounting[i] = r[k][i];
+      chip.seed = 1 + static_cast<std::uint64_t>(k);
+      st = skewmag_simbus_add_chip(simbus, addrs[k], skewmag::driver::TurntableField::field, &fields[k], &chip);
+    }
+    if (st == SKEWMAG_OK) st = skewmag_simbus_set_realtime(simbus, realtime ? 1 : 0);
+    if (st == SKEWMAG_OK) st = skewmag_simbus_transport(simbus, &t);
+    if (!declination_given) declination = fields[0].declination_deg();
+  } else {
+    st = skewmag_linux_i2c_open(bus_path, &i2c);
+    if (st == SKEWMAG_OK) st = skewmag_linux_i2c_transport(i2c, &t);
+    if (st == SKEWMAG_OK && mpu >= 0) st = skewmag_mpu9250_enable_bypass(&t, static_cast<std::uint8_t>(mpu), nullptr);
+  }
+  if (st != SKEWMAG_OK) {
+    std::fprintf(stderr, "skewmag run: %s: %s\n", sim ? "simulator" : bus_path, skewmag_strerror(st));
+    skewmag_simbus_destroy(simbus);
+    skewmag_linux_i2c_close(i2c);
+    return 1;
+  }
+
+  skewmag_ak8963* dev[3] = {};
+  skewmag_acquisition* acq = nullptr;
+  skewmag_fusion* fusion = nullptr;
+  skewmag_ak8963_config dc;
+  skewmag_ak8963_config_default(&dc);
+  for (int k = 0; k < 3 && st == SKEWMAG_OK; ++k) st = skewmag_ak8963_create(&dc, &t, addrs[k], &dev[k]);
+  skewmag_acquisition_config ac;
+  skewmag_acquisition_config_default(&ac);
+  ac.rate_hz = rate;
+  if (st == SKEWMAG_OK) st = skewmag_acquisition_create(&ac, dev, &acq);
+  skewmag_fusion_config fc;
+  skewmag_fusion_config_default(&fc);
+  fc.method = method;
+  fc.declination_deg = declination;
+  if (st == SKEWMAG_OK) st = skewmag_fusion_create(&fc, &fusion);
+  int rc = 0;
+  if (st != SKEWMAG_OK) {
+    std::fprintf(stderr, "skewmag run: setup: %s\n", skewmag_strerror(st));
+    rc = 1;
+  } else {
+    st = skewmag_acquisition_start(acq);
+    if (st != SKEWMAG_OK)
+      std::fprintf(stderr, "skewmag run: warning: not every sensor started (%s); continuing\n",
+                   skewmag_strerror(st));
+    std::uint64_t t0_us = 0;
+    if (sim) skewmag_simbus_now_us(simbus, &t0_us);
+    std::signal(SIGINT, on_signal);
+    std::printf("# t_s heading_deg magnetic_heading_deg valid_mask status%s\n", sim ? " truth_deg" : "");
+    const long long n = duration > 0 ? static_cast<long long>(duration * rate + 0.5) : -1;
+    for (long long i = 0; (n < 0 || i < n) && !g_stop; ++i) {
+      skewmag_sample_set s;
+      s.struct_size = sizeof s;
+      skewmag_output out;
+      out.struct_size = sizeof out;
+      st = skewmag_acquisition_step(acq, &s, fusion, &out);
+      if (st != SKEWMAG_OK) {
+        std::fprintf(stderr, "skewmag run: %s\n", skewmag_strerror(st));
+        rc = 1;
+        break;
+      }
+      if (i % every) continue;
+      std::printf("%.3f %.2f %.2f 0x%X 0x%03X", out.t, out.heading_deg, out.magnetic_heading_deg,
+                  out.valid_mask, out.status);
+      if (sim) std::printf(" %.2f", fields[0].yaw_deg(static_cast<double>(t0_us) * 1e-6 + s.t));
+      std::printf("\n");
+    }
+  }
+  skewmag_fusion_destroy(fusion);
+  skewmag_acquisition_destroy(acq);
+  for (auto* d : dev) skewmag_ak8963_destroy(d);
+  skewmag_simbus_destroy(simbus);
+  skewmag_linux_i2c_close(i2c);
+  return rc;
+}
+
+}  // namespace
+
+SKEWMAG_COMMAND("run", "stream fused headings from three AK8963s (I2C bus or --sim)", run_run);
