@@ -167,6 +167,22 @@ SKEWMAG_API void skewmag_calibration_fit_destroy(skewmag_calibration_fit *fit);
 /* Forgets every sample and result; the configuration stays. Errors: ERR_NULL. */
 SKEWMAG_API skewmag_status skewmag_calibration_fit_reset(skewmag_calibration_fit *fit);
 
+/* The Earth field a platform sees in its own frame (FRD), µT, at a known
+ * attitude: the reference for SKEWMAG_ALIGNMENT_REFERENCE from a turntable's
+ * encoder (or any heading reference) and an accelerometer. Magnetic heading
+ * ψ (yaw, degrees clockwise from magnetic north); roll φ and pitch θ from
+ * the specific force f (m/s², platform frame; NULL = level):
+ * φ = atan2(-f_y, -f_z), θ = atan2(f_x, √(f_y² + f_z²)); with
+ * C = Rz(ψ)·Ry(θ)·Rx(φ) (platform → NED, the fusion's tilt convention),
+ * out = Cᵀ·F·(cos I, 0, sin I) for field F (µT) and inclination I (degrees,
+ * positive down). No allocation. Errors: ERR_NULL (out), ERR_NOT_FINITE,
+ * ERR_INVALID_ARGUMENT (zero specific force). */
+SKEWMAG_API skewmag_status skewmag_calibration_reference_field(double magnetic_heading_deg,
+                                                               const double specific_force[3],
+                                                               double field_ut,
+                                                               double inclination_deg,
+                                                               double out_ut[3]);
+
 /* Adds one raw sample of one sensor (µT, own frame) to that sensor's
  * ellipsoid fit (not to the alignment, which needs whole sample sets).
  * O(1), no allocation. Errors: ERR_NULL, ERR_OUT_OF_RANGE (sensor >= n),

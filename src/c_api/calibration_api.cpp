@@ -292,6 +292,29 @@ skewmag_status skewmag_calibration_fit_reset(skewmag_calibration_fit* fit) {
   SKEWMAG_CATCH_ALL
 }
 
+skewmag_status skewmag_calibration_reference_field(double magnetic_heading_deg,
+                                                   const double specific_force[3], double field_ut,
+                                                   double inclination_deg, double out_ut[3]) {
+  SKEWMAG_TRY {
+    if (!out_ut) return SKEWMAG_ERR_NULL;
+    if (!is_finite(magnetic_heading_deg) || !is_finite(field_ut) || !is_finite(inclination_deg))
+      return SKEWMAG_ERR_NOT_FINITE;
+    sc::Vec3 f;
+    if (specific_force) {
+      if (!all_finite(specific_force, 3)) return SKEWMAG_ERR_NOT_FINITE;
+      f = sc::Vec3(specific_force[0], specific_force[1], specific_force[2]);
+      if (!(f.norm() > 0.0)) return SKEWMAG_ERR_INVALID_ARGUMENT;
+    }
+    sc::Vec3 b;
+    if (!sc::reference_field(magnetic_heading_deg, specific_force ? &f : nullptr, field_ut,
+                             inclination_deg, &b))
+      return SKEWMAG_ERR_INVALID_ARGUMENT;
+    for (int i = 0; i < 3; ++i) out_ut[i] = b(i);
+    return SKEWMAG_OK;
+  }
+  SKEWMAG_CATCH_ALL
+}
+
 skewmag_status skewmag_calibration_fit_add(skewmag_calibration_fit* fit, uint32_t sensor,
                                            const double field_ut[3]) {
   SKEWMAG_TRY {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
@@ -42,6 +43,25 @@ Mat3 nearest_rotation(const Mat3& b, Vec3* singular_values) {
   Mat3 d = Mat3::Identity();
   d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
   return svd.matrixU() * d * svd.matrixV().transpose();
+}
+
+bool reference_field(double heading_deg, const Vec3* f, double field_ut, double inclination_deg,
+                     Vec3* out) {
+  if (!std::isfinite(heading_deg) || !std::isfinite(field_ut) || !std::isfinite(inclination_deg))
+    return false;
+  double roll = 0.0, pitch = 0.0;
+  if (f) {
+    if (!f->allFinite() || !(f->norm() > 0.0)) return false;
+    roll = std::atan2(-f->y(), -f->z());
+    pitch = std::atan2(f->x(), std::hypot(f->y(), f->z()));
+  }
+  const double d = kPi / 180.0;
+  const Mat3 c = (Eigen::AngleAxisd(heading_deg * d, Vec3::UnitZ()) *
+                  Eigen::AngleAxisd(pitch, Vec3::UnitY()) * Eigen::AngleAxisd(roll, Vec3::UnitX()))
+                     .toRotationMatrix();
+  const double inc = inclination_deg * d;
+  *out = c.transpose() * Vec3(field_ut * std::cos(inc), 0.0, field_ut * std::sin(inc));
+  return true;
 }
 
 double rotation_angle_deg(const Mat3& r) {

@@ -46,6 +46,16 @@ class JointMoments {
 // tr(Rᵀ b)): U diag(1, 1, det UVᵀ) Vᵀ. Also returns b's singular values.
 Mat3 nearest_rotation(const Mat3& b, Vec3* singular_values = nullptr);
 
+// The Earth field a platform sees in its own frame (FRD), µT, for a reference
+// attitude: magnetic heading ψ (yaw, clockwise from magnetic north), and
+// roll φ / pitch θ from the specific force f (platform frame; level when
+// null): φ = atan2(-f_y, -f_z), θ = atan2(f_x, √(f_y² + f_z²)). With
+// C = Rz(ψ)·Ry(θ)·Rx(φ) (platform → NED), B_platform = Cᵀ·F(cos I, 0, sin I).
+// The reference a turntable's encoder plus an accelerometer give to
+// AlignmentMode::Reference. False for a zero or non-finite input.
+bool reference_field(double heading_deg, const Vec3* specific_force, double field_ut,
+                     double inclination_deg, Vec3* out);
+
 // The rotation angle of r in degrees, [0, 180].
 double rotation_angle_deg(const Mat3& r);
 
