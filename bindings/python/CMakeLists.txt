@@ -3,13 +3,22 @@
 # python3-pytest) so the interpreter does not depend on the user's PATH;
 # override with -DSKEWMAG_PYTHON=/path/to/python3 (needs cffi and pytest).
 #
-# Not registered when SKEWMAG_SANITIZED is ON: the instrumented library can
-# only be loaded into a python that has the sanitizer runtime preloaded.
+# In an ASan build the instrumented library can only be loaded into a python
+# that has the ASan runtime preloaded: the test then runs with LD_PRELOAD of
+# the compiler's libasan (leak detection off: CPython itself does not free
+# everything at exit). Other sanitizer builds do not register it.
+include(${CMAKE_CURRENT_SOURCE_DIR}/../rust/asan_runtime.cmake)
 set(SKEWMAG_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with cffi and pytest for the binding tests")
 
+set(_py_env "CC=${CMAKE_C_COMPILER}" "PYTHONDONTWRITEBYTECODE=1"
+  "SKEWMAG_LIBRARY=$<TARGET_FILE_DIR:skewmag>/$<TARGET_SONAME_FILE_NAME:skewmag>")
 if(SKEWMAG_SANITIZED)
-  message(STATUS "bindings/python: pytest not registered in a sanitizer build (see docs/bindings.md)")
-  return()
+  skewmag_binding_asan_runtime(_asan_rt)
+  if(NOT _asan_rt)
+    message(STATUS "bindings/python: pytest not registered in this sanitizer build (see docs/bindings.md)")
+    return()
+  endif()
+  list(APPEND _py_env "LD_PRELOAD=${_asan_rt}" "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
 endif()
 execute_process(COMMAND ${SKEWMAG_PYTHON} -c "import cffi, pytest"
   RESULT_VARIABLE _py_ok OUTPUT_QUIET ERROR_QUIET)
@@ -21,5 +30,4 @@ endif()
 # -p no:cacheprovider and no bytecode: the tests leave the source tree alone.
 add_test(NAME python_binding
   COMMAND ${SKEWMAG_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-set_tests_properties(python_binding PROPERTIES LABELS "bindings"
-  ENVIRONMENT "SKEWMAG_LIBRARY=$<TARGET_FILE_DIR:skewmag>/$<TARGET_SONAME_FILE_NAME:skewmag>;CC=${CMAKE_C_COMPILER};PYTHONDONTWRITEBYTECODE=1")
+set_tests_properties(python_binding PROPERTIES LABELS "bindings" ENVIRONMENT "${_py_env}")

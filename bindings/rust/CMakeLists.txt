@@ -2,10 +2,11 @@
 # drift check and the cbindgen ABI guard. See docs/bindings.md.
 #
 # The drift check and the ABI guard read headers and compile C only, so they
-# run in every build. `cargo test` loads libskewmag, which in a sanitizer
-# build is ASan/TSan-instrumented and would need the sanitizer runtime
-# preloaded into cargo's test binaries: it is not registered when
-# SKEWMAG_SANITIZED is ON (the default preset covers it).
+# run in every build. `cargo test` loads libskewmag, which in an ASan build
+# needs the ASan runtime loaded first: the test binaries then run through a
+# cargo runner that preloads the compiler's libasan, and the doctests (which
+# take no runner) are left to the default build. Other sanitizer builds do
+# not register it.
 find_program(SKEWMAG_CARGO cargo HINTS $ENV{HOME}/.cargo/bin)
 find_program(SKEWMAG_RUSTFMT rustfmt HINTS $ENV{HOME}/.cargo/bin)
 find_program(SKEWMAG_BINDGEN bindgen)
@@ -38,15 +39,29 @@ else()
     ENVIRONMENT "CBINDGEN=${SKEWMAG_CBINDGEN};CC=${CMAKE_C_COMPILER};PYTHONDONTWRITEBYTECODE=1")
 endif()
 
+set(_cargo_env "SKEWMAG_LIB_DIR=$<TARGET_FILE_DIR:skewmag>" "LD_LIBRARY_PATH=$<TARGET_FILE_DIR:skewmag>"
+  "CARGO_TARGET_DIR=${CMAKE_CURRENT_BINARY_DIR}/target" "RUSTFLAGS=-D warnings"
+  "PATH=${_rust_bin_dir}:$ENV{PATH}")
+set(_cargo_what "")
 if(SKEWMAG_SANITIZED)
-  message(STATUS "bindings/rust: cargo tests not registered in a sanitizer build (see docs/bindings.md)")
-  return()
+  include(${CMAKE_CURRENT_SOURCE_DIR}/asan_runtime.cmake)
+  skewmag_binding_asan_runtime(_asan_rt)
+  execute_process(COMMAND ${_rust_bin_dir}/rustc -vV OUTPUT_VARIABLE _rustc_v)
+  string(REGEX MATCH "host: ([^\n]+)" _ "${_rustc_v}")
+  string(TOUPPER "${CMAKE_MATCH_1}" _triple)
+  string(REPLACE "-" "_" _triple "${_triple}")
+  if(NOT _asan_rt OR NOT _triple)
+    message(STATUS "bindings/rust: cargo tests not registered in this sanitizer build (see docs/bindings.md)")
+    return()
+  endif()
+  list(APPEND _cargo_env "CARGO_TARGET_${_triple}_RUNNER=env LD_PRELOAD=${_asan_rt}")
+  set(_cargo_what --tests)
 endif()
 
 # --locked: Cargo.lock is committed and has no third-party crate; a test
 # that would rewrite it (or reach for a registry) fails instead.
 add_test(NAME rust_cargo_test
-  COMMAND ${SKEWMAG_CARGO} test --offline --locked
+  COMMAND ${SKEWMAG_CARGO} test --offline --locked ${_cargo_what}
           --manifest-path ${CMAKE_CURRENT_SOURCE_DIR}/Cargo.toml)
 set_tests_properties(rust_cargo_test PROPERTIES LABELS "bindings" TIMEOUT 900
-  ENVIRONMENT "SKEWMAG_LIB_DIR=$<TARGET_FILE_DIR:skewmag>;LD_LIBRARY_PATH=$<TARGET_FILE_DIR:skewmag>;CARGO_TARGET_DIR=${CMAKE_CURRENT_BINARY_DIR}/target;RUSTFLAGS=-D warnings;PATH=${_rust_bin_dir}:$ENV{PATH}")
+  ENVIRONMENT "${_cargo_env}")

@@ -194,6 +194,8 @@ uint64_t reinit_count;
 } skewmag_ak8963_stats;
 typedef struct skewmag_ak8963_s skewmag_ak8963;
 skewmag_status skewmag_ak8963_config_default(skewmag_ak8963_config *config);
+skewmag_status skewmag_ak8963_probe(const skewmag_transport *transport, uint8_t addr,
+uint8_t *wia);
 skewmag_status skewmag_ak8963_size(size_t *size, size_t *alignment);
 skewmag_status skewmag_ak8963_init(const skewmag_ak8963_config *config,
 const skewmag_transport *transport, uint8_t addr,
@@ -295,6 +297,98 @@ skewmag_sim_fault fault, uint32_t count,
 uint32_t value);
 skewmag_status skewmag_simbus_chip_stats(const skewmag_simbus *bus, uint8_t addr,
 skewmag_simchip_stats *stats);
+typedef enum skewmag_alignment_mode {
+SKEWMAG_ALIGNMENT_NONE = 0,
+SKEWMAG_ALIGNMENT_MEAN_OF_OTHERS = 1,
+SKEWMAG_ALIGNMENT_REFERENCE = 2,
+SKEWMAG_ALIGNMENT_MAX_ENUM = 0x7FFFFFFF
+} skewmag_alignment_mode;
+typedef struct skewmag_calibration_fit_config {
+uint32_t struct_size;
+uint32_t sensor_count;
+double field_ut;
+uint32_t min_samples;
+uint32_t allow_planar;
+double max_residual_rms_ut;
+skewmag_alignment_mode alignment;
+uint32_t reserved0;
+double mounting[8][9];
+} skewmag_calibration_fit_config;
+typedef enum skewmag_fit_kind {
+SKEWMAG_FIT_NONE = 0,
+SKEWMAG_FIT_ELLIPSOID = 1,
+SKEWMAG_FIT_PLANAR = 2,
+SKEWMAG_FIT_MAX_ENUM = 0x7FFFFFFF
+} skewmag_fit_kind;
+typedef struct skewmag_calibration_fit_result {
+uint32_t struct_size;
+skewmag_status status;
+skewmag_fit_kind kind;
+uint32_t aligned;
+uint64_t samples;
+skewmag_calibration calibration;
+double field_ut;
+double residual_rms_ut;
+double coverage;
+double direction_eigenvalues[3];
+double condition;
+double hard_iron_std_ut;
+double soft_iron_rel_std;
+double correction_deg;
+double alignment_determinacy;
+double plane_normal[3];
+char message[192];
+} skewmag_calibration_fit_result;
+typedef struct skewmag_calibration_fit_s skewmag_calibration_fit;
+skewmag_status skewmag_calibration_fit_config_default(
+skewmag_calibration_fit_config *config);
+skewmag_status skewmag_calibration_fit_config_check(
+const skewmag_calibration_fit_config *config);
+skewmag_status skewmag_calibration_fit_size(const skewmag_calibration_fit_config *config,
+size_t *size, size_t *alignment);
+skewmag_status skewmag_calibration_fit_init(const skewmag_calibration_fit_config *config,
+void *memory, size_t size,
+skewmag_calibration_fit **fit);
+skewmag_status skewmag_calibration_fit_create(
+const skewmag_calibration_fit_config *config, skewmag_calibration_fit **fit);
+void skewmag_calibration_fit_destroy(skewmag_calibration_fit *fit);
+skewmag_status skewmag_calibration_fit_reset(skewmag_calibration_fit *fit);
+skewmag_status skewmag_calibration_reference_field(double magnetic_heading_deg,
+const double specific_force[3],
+double field_ut,
+double inclination_deg,
+double out_ut[3]);
+skewmag_status skewmag_calibration_fit_add(skewmag_calibration_fit *fit,
+uint32_t sensor, const double field_ut[3]);
+skewmag_status skewmag_calibration_fit_add_set(skewmag_calibration_fit *fit,
+const skewmag_sample_set *sample,
+const double reference_ut[3]);
+skewmag_status skewmag_calibration_fit_solve(skewmag_calibration_fit *fit);
+skewmag_status skewmag_calibration_fit_get_result(
+const skewmag_calibration_fit *fit, uint32_t sensor, skewmag_calibration_fit_result *result);
+const char *skewmag_calibration_fit_message(const skewmag_calibration_fit *fit);
+skewmag_status skewmag_calibration_fit_apply(const skewmag_calibration_fit *fit,
+skewmag_fusion *fusion);
+skewmag_status skewmag_calibration_fit_save(const skewmag_calibration_fit *fit,
+const char *path, char *message,
+size_t message_size);
+skewmag_status skewmag_calibration_file_parse(const char *text, size_t length,
+skewmag_calibration *calibrations,
+uint32_t capacity,
+uint32_t *sensor_count, char *message,
+size_t message_size);
+skewmag_status skewmag_calibration_file_load(const char *path,
+skewmag_calibration *calibrations,
+uint32_t capacity,
+uint32_t *sensor_count, char *message,
+size_t message_size);
+skewmag_status skewmag_calibration_file_save(const char *path,
+const skewmag_calibration *calibrations,
+uint32_t count, char *message,
+size_t message_size);
+skewmag_status skewmag_fusion_load_calibration_file(skewmag_fusion *fusion,
+const char *path, char *message,
+size_t message_size);
 typedef struct skewmag_geomag_model_s skewmag_geomag_model;
 typedef struct skewmag_geomag_error {
 uint32_t struct_size;
@@ -374,6 +468,7 @@ CONSTANTS = {'SKEWMAG_AK8963_ADDR_MAX': 15,
  'SKEWMAG_AK8963_FLAG_DOR': 1,
  'SKEWMAG_AK8963_FLAG_HOFL': 2,
  'SKEWMAG_API_VERSION': 1,
+ 'SKEWMAG_CALIBRATION_MESSAGE_SIZE': 192,
  'SKEWMAG_FIELD_LIMIT_UT': 10000.0,
  'SKEWMAG_GEOMAG_BLACKOUT_ZONE': 1,
  'SKEWMAG_GEOMAG_CAUTION_ZONE': 2,

@@ -30,6 +30,7 @@ pub const SKEWMAG_AK8963_ADDR_MIN: u32 = 12;
 pub const SKEWMAG_AK8963_ADDR_MAX: u32 = 15;
 pub const SKEWMAG_AK8963_FLAG_DOR: u32 = 1;
 pub const SKEWMAG_AK8963_FLAG_HOFL: u32 = 2;
+pub const SKEWMAG_CALIBRATION_MESSAGE_SIZE: u32 = 192;
 pub const SKEWMAG_GEOMAG_ENV: &[u8; 16usize] = b"SKEWMAG_WMM_COF\0";
 pub const SKEWMAG_GEOMAG_MIN_HEIGHT_KM: f64 = -10.0;
 pub const SKEWMAG_GEOMAG_MAX_HEIGHT_KM: f64 = 1000.0;
@@ -2119,6 +2120,13 @@ extern "C" {
     pub fn skewmag_ak8963_config_default(config: *mut skewmag_ak8963_config) -> skewmag_status;
 }
 extern "C" {
+    pub fn skewmag_ak8963_probe(
+        transport: *const skewmag_transport,
+        addr: u8,
+        wia: *mut u8,
+    ) -> skewmag_status;
+}
+extern "C" {
     pub fn skewmag_ak8963_size(size: *mut usize, alignment: *mut usize) -> skewmag_status;
 }
 extern "C" {
@@ -2881,6 +2889,651 @@ extern "C" {
         bus: *const skewmag_simbus,
         addr: u8,
         stats: *mut skewmag_simchip_stats,
+    ) -> skewmag_status;
+}
+pub const SKEWMAG_ALIGNMENT_NONE: skewmag_alignment_mode = 0;
+pub const SKEWMAG_ALIGNMENT_MEAN_OF_OTHERS: skewmag_alignment_mode = 1;
+pub const SKEWMAG_ALIGNMENT_REFERENCE: skewmag_alignment_mode = 2;
+pub const SKEWMAG_ALIGNMENT_MAX_ENUM: skewmag_alignment_mode = 2147483647;
+pub type skewmag_alignment_mode = ::core::ffi::c_uint;
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_calibration_fit_config {
+    pub struct_size: u32,
+    pub sensor_count: u32,
+    pub field_ut: f64,
+    pub min_samples: u32,
+    pub allow_planar: u32,
+    pub max_residual_rms_ut: f64,
+    pub alignment: skewmag_alignment_mode,
+    pub reserved0: u32,
+    pub mounting: [[f64; 9usize]; 8usize],
+}
+#[test]
+fn bindgen_test_layout_skewmag_calibration_fit_config() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_calibration_fit_config>(),
+        616usize,
+        concat!("Size of: ", stringify!(skewmag_calibration_fit_config))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_calibration_fit_config>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_calibration_fit_config))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_config),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_sensor_count() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).sensor_count) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_config),
+                "::",
+                stringify!(sensor_count)
+            )
+        );
+    }
+    test_field_sensor_count();
+    fn test_field_field_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).field_ut) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_config),
+                "::",
+                stringify!(field_ut)
+            )
+        );
+    }
+    test_field_field_ut();
+    fn test_field_min_samples() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).min_samples) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_config),
+                "::",
+                stringify!(min_samples)
+            )
+        );
+    }
+    test_field_min_samples();
+    fn test_field_allow_planar() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).allow_planar) as usize - ptr as usize
+            },
+            20usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_config),
+                "::",
+                stringify!(allow_planar)
+            )
+        );
+    }
+    test_field_allow_planar();
+    fn test_field_max_residual_rms_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).max_residual_rms_ut) as usize - ptr as usize
+            },
+            24usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_config),
+                "::",
+                stringify!(max_residual_rms_ut)
+            )
+        );
+    }
+    test_field_max_residual_rms_ut();
+    fn test_field_alignment() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).alignment) as usize - ptr as usize
+            },
+            32usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_config),
+                "::",
+                stringify!(alignment)
+            )
+        );
+    }
+    test_field_alignment();
+    fn test_field_reserved0() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reserved0) as usize - ptr as usize
+            },
+            36usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_config),
+                "::",
+                stringify!(reserved0)
+            )
+        );
+    }
+    test_field_reserved0();
+    fn test_field_mounting() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).mounting) as usize - ptr as usize
+            },
+            40usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_config),
+                "::",
+                stringify!(mounting)
+            )
+        );
+    }
+    test_field_mounting();
+}
+pub const SKEWMAG_FIT_NONE: skewmag_fit_kind = 0;
+pub const SKEWMAG_FIT_ELLIPSOID: skewmag_fit_kind = 1;
+pub const SKEWMAG_FIT_PLANAR: skewmag_fit_kind = 2;
+pub const SKEWMAG_FIT_MAX_ENUM: skewmag_fit_kind = 2147483647;
+pub type skewmag_fit_kind = ::core::ffi::c_uint;
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_calibration_fit_result {
+    pub struct_size: u32,
+    pub status: skewmag_status,
+    pub kind: skewmag_fit_kind,
+    pub aligned: u32,
+    pub samples: u64,
+    pub calibration: skewmag_calibration,
+    pub field_ut: f64,
+    pub residual_rms_ut: f64,
+    pub coverage: f64,
+    pub direction_eigenvalues: [f64; 3usize],
+    pub condition: f64,
+    pub hard_iron_std_ut: f64,
+    pub soft_iron_rel_std: f64,
+    pub correction_deg: f64,
+    pub alignment_determinacy: f64,
+    pub plane_normal: [f64; 3usize],
+    pub message: [::core::ffi::c_char; 192usize],
+}
+#[test]
+fn bindgen_test_layout_skewmag_calibration_fit_result() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_calibration_fit_result>(),
+        504usize,
+        concat!("Size of: ", stringify!(skewmag_calibration_fit_result))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_calibration_fit_result>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_calibration_fit_result))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_status() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).status) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(status)
+            )
+        );
+    }
+    test_field_status();
+    fn test_field_kind() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).kind) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(kind)
+            )
+        );
+    }
+    test_field_kind();
+    fn test_field_aligned() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).aligned) as usize - ptr as usize
+            },
+            12usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(aligned)
+            )
+        );
+    }
+    test_field_aligned();
+    fn test_field_samples() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).samples) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(samples)
+            )
+        );
+    }
+    test_field_samples();
+    fn test_field_calibration() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).calibration) as usize - ptr as usize
+            },
+            24usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(calibration)
+            )
+        );
+    }
+    test_field_calibration();
+    fn test_field_field_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).field_ut) as usize - ptr as usize
+            },
+            200usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(field_ut)
+            )
+        );
+    }
+    test_field_field_ut();
+    fn test_field_residual_rms_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).residual_rms_ut) as usize - ptr as usize
+            },
+            208usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(residual_rms_ut)
+            )
+        );
+    }
+    test_field_residual_rms_ut();
+    fn test_field_coverage() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).coverage) as usize - ptr as usize
+            },
+            216usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(coverage)
+            )
+        );
+    }
+    test_field_coverage();
+    fn test_field_direction_eigenvalues() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).direction_eigenvalues) as usize - ptr as usize
+            },
+            224usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(direction_eigenvalues)
+            )
+        );
+    }
+    test_field_direction_eigenvalues();
+    fn test_field_condition() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).condition) as usize - ptr as usize
+            },
+            248usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(condition)
+            )
+        );
+    }
+    test_field_condition();
+    fn test_field_hard_iron_std_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).hard_iron_std_ut) as usize - ptr as usize
+            },
+            256usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(hard_iron_std_ut)
+            )
+        );
+    }
+    test_field_hard_iron_std_ut();
+    fn test_field_soft_iron_rel_std() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).soft_iron_rel_std) as usize - ptr as usize
+            },
+            264usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(soft_iron_rel_std)
+            )
+        );
+    }
+    test_field_soft_iron_rel_std();
+    fn test_field_correction_deg() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).correction_deg) as usize - ptr as usize
+            },
+            272usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(correction_deg)
+            )
+        );
+    }
+    test_field_correction_deg();
+    fn test_field_alignment_determinacy() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).alignment_determinacy) as usize - ptr as usize
+            },
+            280usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(alignment_determinacy)
+            )
+        );
+    }
+    test_field_alignment_determinacy();
+    fn test_field_plane_normal() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).plane_normal) as usize - ptr as usize
+            },
+            288usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(plane_normal)
+            )
+        );
+    }
+    test_field_plane_normal();
+    fn test_field_message() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_calibration_fit_result>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).message) as usize - ptr as usize
+            },
+            312usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_calibration_fit_result),
+                "::",
+                stringify!(message)
+            )
+        );
+    }
+    test_field_message();
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_calibration_fit_s {
+    _unused: [u8; 0],
+}
+pub type skewmag_calibration_fit = skewmag_calibration_fit_s;
+extern "C" {
+    pub fn skewmag_calibration_fit_config_default(
+        config: *mut skewmag_calibration_fit_config,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_config_check(
+        config: *const skewmag_calibration_fit_config,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_size(
+        config: *const skewmag_calibration_fit_config,
+        size: *mut usize,
+        alignment: *mut usize,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_init(
+        config: *const skewmag_calibration_fit_config,
+        memory: *mut ::core::ffi::c_void,
+        size: usize,
+        fit: *mut *mut skewmag_calibration_fit,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_create(
+        config: *const skewmag_calibration_fit_config,
+        fit: *mut *mut skewmag_calibration_fit,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_destroy(fit: *mut skewmag_calibration_fit);
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_reset(fit: *mut skewmag_calibration_fit) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_reference_field(
+        magnetic_heading_deg: f64,
+        specific_force: *const f64,
+        field_ut: f64,
+        inclination_deg: f64,
+        out_ut: *mut f64,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_add(
+        fit: *mut skewmag_calibration_fit,
+        sensor: u32,
+        field_ut: *const f64,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_add_set(
+        fit: *mut skewmag_calibration_fit,
+        sample: *const skewmag_sample_set,
+        reference_ut: *const f64,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_solve(fit: *mut skewmag_calibration_fit) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_get_result(
+        fit: *const skewmag_calibration_fit,
+        sensor: u32,
+        result: *mut skewmag_calibration_fit_result,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_message(
+        fit: *const skewmag_calibration_fit,
+    ) -> *const ::core::ffi::c_char;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_apply(
+        fit: *const skewmag_calibration_fit,
+        fusion: *mut skewmag_fusion,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_fit_save(
+        fit: *const skewmag_calibration_fit,
+        path: *const ::core::ffi::c_char,
+        message: *mut ::core::ffi::c_char,
+        message_size: usize,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_file_parse(
+        text: *const ::core::ffi::c_char,
+        length: usize,
+        calibrations: *mut skewmag_calibration,
+        capacity: u32,
+        sensor_count: *mut u32,
+        message: *mut ::core::ffi::c_char,
+        message_size: usize,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_file_load(
+        path: *const ::core::ffi::c_char,
+        calibrations: *mut skewmag_calibration,
+        capacity: u32,
+        sensor_count: *mut u32,
+        message: *mut ::core::ffi::c_char,
+        message_size: usize,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_calibration_file_save(
+        path: *const ::core::ffi::c_char,
+        calibrations: *const skewmag_calibration,
+        count: u32,
+        message: *mut ::core::ffi::c_char,
+        message_size: usize,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_fusion_load_calibration_file(
+        fusion: *mut skewmag_fusion,
+        path: *const ::core::ffi::c_char,
+        message: *mut ::core::ffi::c_char,
+        message_size: usize,
     ) -> skewmag_status;
 }
 #[repr(C)]
