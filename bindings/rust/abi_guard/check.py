@@ -41,8 +41,9 @@ CBINDGEN = os.environ.get("CBINDGEN") or "cbindgen"
 
 
 def header_model():
+    decls = header.declarations(cc=CC)
     ffi = cffi.FFI()
-    ffi.cdef(header.declarations(cc=CC))
+    ffi.cdef(decls)
     structs, enums = {}, {}
     for name in ffi.list_types()[0]:
         t = ffi.typeof(name)
@@ -50,7 +51,10 @@ def header_model():
             structs[name] = [(f, ft.type) for f, ft in t.fields]
         elif t.kind == "enum":
             enums[name] = dict(sorted(t.relements.items(), key=lambda kv: kv[1]))
-    return structs, enums, header.macros(cc=CC)
+    # Function prototypes: a name followed by "(" that is not "(*" (which
+    # would be a function-pointer member or typedef).
+    functions = sorted(set(re.findall(r"\b(skewmag_\w+)\s*\((?!\s*\*)", decls)))
+    return structs, enums, header.macros(cc=CC), functions
 
 
 def array_depth(ctype):
@@ -123,8 +127,55 @@ def cbindgen_toml(structs, enums):
             % items)
 
 
+def functions_toml():
+    # The prototypes alone, with the header's own type names (no prefix):
+    # included after the real header, any prototype that differs from the
+    # real one is a "conflicting types" error of the C compiler.
+    return ('language = "C"\nstyle = "both"\nno_includes = true\n'
+            '[export]\nitem_types = ["functions"]\n')
+
+
+def check_functions(bindings, workdir, functions, quiet):
+    toml = os.path.join(workdir, "cbindgen_fn.toml")
+    with open(toml, "w") as f:
+        f.write(functions_toml())
+    fn_h = os.path.join(workdir, "rs_functions.h")
+    done = subprocess.run([CBINDGEN, "--quiet", "--config", toml, "--output", fn_h, bindings],
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        if not quiet:
+            sys.stderr.write("cbindgen (functions) failed:\n" + done.stderr)
+        return False
+    emitted = set(re.findall(r"\b(skewmag_\w+)\s*\(", open(fn_h).read()))
+    missing = sorted(set(functions) - emitted)
+    extra = sorted(emitted - set(functions))
+    if missing or extra:
+        if not quiet:
+            sys.stderr.write("functions in the header but not in the Rust FFI: %s\n"
+                             "functions in the Rust FFI but not in the header: %s\n" % (missing, extra))
+        return False
+    c_file = os.path.join(workdir, "abi_guard_functions.c")
+    with open(c_file, "w") as f:
+        f.write('#include "skewmag/skewmag.h"\n#include "rs_functions.h"\n')
+    # -Wno-array-parameter: `double r[9]` and `double *r` are the same
+    # parameter type; gcc only warns about the spelling.
+    done = subprocess.run([CC, "-std=c11", "-Wall", "-Wextra", "-Werror", "-Wno-array-parameter",
+                           "-I", INCLUDE, "-I", workdir, "-c", c_file,
+                           "-o", os.path.join(workdir, "abi_guard_functions.o")],
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        if not quiet:
+            sys.stderr.write("a Rust FFI prototype differs from the header's:\n" + done.stderr)
+        return False
+    if not quiet:
+        print("abi guard: %d function prototypes match the header's" % len(functions))
+    return True
+
+
 def run_guard(bindings, workdir, model, quiet=False):
-    structs, enums, macros = model
+    structs, enums, macros, functions = model
+    if not check_functions(bindings, workdir, functions, quiet):
+        return False
     toml = os.path.join(workdir, "cbindgen.toml")
     with open(toml, "w") as f:
         f.write(cbindgen_toml(structs, enums))
@@ -159,6 +210,8 @@ CORRUPTIONS = [
     ("two fields swapped",
      r"(pub struct skewmag_output \{\s*pub struct_size: u32,\s*pub status: u32,\s*)pub t: f64,\s*pub heading_deg: f64,",
      r"\g<1>pub heading_deg: f64,\n    pub t: f64,"),
+    ("a parameter's type", r"(pub fn skewmag_rotation_check\(rotation: \*const )f64\)", r"\g<1>f32)"),
+    ("a missing function", r"extern \"C\" \{\s*pub fn skewmag_fusion_reset\([^)]*\) -> skewmag_status;\s*\}", ""),
 ]
 
 
