@@ -9,13 +9,16 @@ static assertion per struct size, alignment, field offset and field size,
 per enum's size and signedness and per enum constant and integer macro,
 compiles it next to include/skewmag/skewmag.h with the C compiler, and runs
 it for the floating-point macros (C11 cannot compare those statically).
-Any mismatch, or anything in the header the Rust side lacks, fails the
-compile.
+A second cbindgen pass emits only the function prototypes, with the
+header's type names, into a file compiled after the real header, so any
+prototype that differs is a "conflicting types" error; the function names
+must be the header's exactly. Any mismatch, or anything in the header the
+Rust side lacks, fails.
 
     check.py                 run the guard (exit 0 = every item matches)
     check.py --self-test     prove it bites: corrupt a copy of bindings.rs
-                             three ways and require each to fail
-    check.py --emit DIR      keep rs_skewmag.h and abi_guard.c in DIR
+                             five ways and require each to fail
+    check.py --emit DIR      keep the generated headers and C files in DIR
 
 Tools: $CBINDGEN (cbindgen), $CC (cc).
 """
