@@ -80,6 +80,7 @@ pub use skewmag_sys as sys;
 mod status;
 pub use status::Error;
 
+pub mod calibration;
 pub mod driver;
 
 #[cfg(test)]
@@ -363,6 +364,18 @@ impl Default for Calibration {
 }
 
 impl Calibration {
+    /// The hard-iron offset, µT.
+    pub fn hard_iron_ut(&self) -> [f64; 3] {
+        self.0.hard_iron_ut
+    }
+    /// The soft-iron matrix, row-major.
+    pub fn soft_iron(&self) -> [f64; 9] {
+        self.0.soft_iron
+    }
+    /// The misalignment rotation, row-major.
+    pub fn misalignment(&self) -> [f64; 9] {
+        self.0.misalignment
+    }
     /// A calibration from its three parts (µT; row-major 3×3 matrices).
     pub fn new(hard_iron_ut: [f64; 3], soft_iron: [f64; 9], misalignment: [f64; 9]) -> Self {
         let mut c = Calibration::default();

@@ -40,7 +40,8 @@ fn rotating_sets(config: &Config, count: usize, deg_per_step: f64) -> Vec<Sample
 fn version_matches_header() {
     assert_eq!(skewmag::version() / 10000, skewmag::sys::SKEWMAG_VERSION_MAJOR);
     assert!(skewmag::version() >= skewmag::sys::SKEWMAG_VERSION_NUMBER);
-    assert_eq!(skewmag::version_string().as_bytes(), &skewmag::sys::SKEWMAG_VERSION_STRING[..5]);
+    let header = skewmag::sys::SKEWMAG_VERSION_STRING;
+    assert_eq!(skewmag::version_string().as_bytes(), &header[..header.len() - 1], "without the NUL");
 }
 
 #[test]
