@@ -55,7 +55,7 @@ void Ak8963Model::advance(double dt) {
   gauss_markov_step(gm_, p_.gm_sigma_ut, p_.gm_tau_s, dt, rng_);
   rw_ += normal3(rng_, p_.rw_ut_per_sqrt_s * std::sqrt(dt));
   const double q = kBiasInstabilityScale * p_.bias_instability_ut;
-  double tau = 1.0;
+  double tau = kBiasInstabilityFirstTau;
   for (Vec3& b : bi_) {
     gauss_markov_step(b, q, tau, dt, rng_);
     tau *= 4.0;

@@ -29,7 +29,7 @@ struct MagErrorParams {
   double rw_ut_per_sqrt_s = 0.002;       // b^RW: σ(t) = K·√t
   // b^BI: flicker floor B; the Allan deviation flattens near 0.664·B.
   // Modelled as a sum of Gauss–Markov processes with time constants spaced
-  // by 4 from 1 s to 1024 s (flat within ±5 % from about 5 s to 500 s).
+  // by 4 from 1/16 s to 1024 s (flat within ±5 % from about 0.5 s to 500 s).
   double bias_instability_ut = 0.05;
   double white_sigma_ut = 0.3;           // W (Eq. 10): per-sample σ at 100 Hz
   double scale_sigma = 0.005;            // S: each axis gain 1 + N(0, σ²)
@@ -42,8 +42,12 @@ struct MagErrorParams {
   bool quantise = true;
 };
 
-constexpr int kBiasInstabilityTerms = 6;
-constexpr double kBiasInstabilityScale = 0.674;  // per-term σ / B (see above)
+constexpr int kBiasInstabilityTerms = 8;
+constexpr double kBiasInstabilityFirstTau = 0.0625;  // s
+// Per-term σ / B: each term's σ so that the sum's Allan floor (0.995 of one
+// term's σ, computed from the closed-form Gauss–Markov Allan variance) is
+// 0.664·B, the flicker floor.
+constexpr double kBiasInstabilityScale = 0.667;
 
 class Ak8963Model {
  public:
