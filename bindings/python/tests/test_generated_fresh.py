@@ -24,3 +24,32 @@ def test_every_declared_function_resolves():
     assert not missing, "declared in the header but not exported: %s" % missing
     assert skewmag.version() // 10000 == skewmag.VERSION_MAJOR
     assert skewmag.version_string() == skewmag.VERSION_STRING
+
+
+def test_constants_equal_what_the_c_compiler_computes(tmp_path):
+    """The generator evaluates macro expressions in Python; check every
+    integer and float against the C compiler's own evaluation."""
+    from skewmag._cdef import CONSTANTS
+
+    include = os.path.join(os.path.dirname(GEN), "..", "..", "..", "include")
+    numeric = {k: v for k, v in CONSTANTS.items() if isinstance(v, (int, float))}
+    src = ['#include <stdio.h>', '#include "skewmag/skewmag.h"', "int main(void) {"]
+    for name, value in numeric.items():
+        fmt = "%.17g" if isinstance(value, float) else "%lld"
+        cast = "(double)" if isinstance(value, float) else "(long long)"
+        src.append('  printf("%s %s\\n", %s(%s));' % (name, fmt, cast, name))
+    src.append("  return 0;\n}")
+    c_file = tmp_path / "consts.c"
+    c_file.write_text("\n".join(src))
+    exe = tmp_path / "consts"
+    cc = os.environ.get("CC") or "cc"
+    done = subprocess.run([cc, "-std=c11", "-I", include, str(c_file), "-o", str(exe)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    # The sanitizer runtime preloaded into this python is not for this child.
+    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True, env=env).stdout
+    got = {line.split()[0]: float(line.split()[1]) for line in out.splitlines()}
+    assert got.keys() == numeric.keys()
+    for name, value in numeric.items():
+        assert got[name] == value, name

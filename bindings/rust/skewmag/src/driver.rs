@@ -158,7 +158,9 @@ pub struct SimBus {
     raw: NonNull<sys::skewmag_simbus>,
     // The chips' field closures, boxed twice so each has a stable thin
     // pointer to hand to C as ctx; UnsafeCell because C calls them through
-    // a shared &SimBus.
+    // a shared &SimBus. The outer Box is what keeps the address stable
+    // when the Vec grows, hence the allow.
+    #[allow(clippy::vec_box)]
     fields: UnsafeCell<Vec<Box<FieldFn>>>,
 }
 
