@@ -250,6 +250,17 @@ class Fusion:
             c.misalignment = [float(v) for v in _tolist(misalignment)]
         _check(lib.skewmag_fusion_set_calibration(self._live(), int(sensor), c))
 
+    def load_calibration_file(self, path):
+        """Sets every sensor's calibration from a calibration file (all or
+        nothing). The SkewmagError's `detail` is the library's reason."""
+        msg = ffi.new("char[512]")
+        status = lib.skewmag_fusion_load_calibration_file(self._live(), str(path).encode(), msg, 512)
+        if status != lib.SKEWMAG_OK:
+            e = SkewmagError(status)
+            e.detail = ffi.string(msg).decode(errors="replace")
+            e.args = ("%s: %s" % (e.args[0], e.detail),)
+            raise e
+
     def config(self):
         """The configuration the handle runs with, as a dict of the C fields."""
         c = ffi.new("skewmag_fusion_config *")

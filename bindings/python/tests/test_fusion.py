@@ -107,3 +107,23 @@ def test_numpy_arrays_are_accepted():
     fields = np.array([sensor_fields(m, 30.0 + i) for i in range(20)])
     outs = skewmag.Fusion().update_batch(t, fields)
     assert abs(diff(outs[-1].heading_deg, 49.0)) < 1e-6
+
+
+def test_calibration_file_is_applied_and_errors_say_where(tmp_path):
+    m = paper_mounting()
+    fields = sensor_fields(m, 0.0)
+    fields[2][1] += 25.0  # sensor 2 carries a hard-iron offset on its y axis
+    p = tmp_path / "board.cal"
+    ident = "1 0 0 0 1 0 0 0 1"
+    blocks = ["[sensor %d]\nhard_iron_ut = %s\nsoft_iron = %s\nmisalignment = %s\n"
+              % (k, "0 25 0" if k == 2 else "0 0 0", ident, ident) for k in range(3)]
+    p.write_text("skewmag-calibration 1\nsensors = 3\n" + "".join(blocks))
+    plain = skewmag.Fusion().update(0.0, fields).heading_deg
+    f = skewmag.Fusion()
+    f.load_calibration_file(p)
+    assert abs(diff(f.update(0.0, fields).heading_deg, 0.0)) < 1e-6
+    assert abs(diff(plain, 0.0)) > 1.0
+    p.write_text("skewmag-calibration 1\nsensors = 3\n[sensor 0]\nsoft_iron = 1 2\n")
+    with pytest.raises(skewmag.SkewmagError) as e:
+        skewmag.Fusion().load_calibration_file(p)
+    assert e.value.name == "ERR_PARSE" and "line 4" in e.value.detail
