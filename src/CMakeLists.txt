@@ -1,7 +1,7 @@
 # One object library compiled once (PIC) feeds both the shared and the static
 # library. Each folder below adds its sources to it, in the order of the data
 # flow: driver -> io -> calibration -> fusion -> geomag; sim is tooling.
-add_library(skewmag_objects OBJECT c_api/fusion_api.cpp c_api/api_table.cpp c_api/geomag_api.cpp c_api/driver_api.cpp c_api/calibration_api.cpp)
+add_library(skewmag_objects OBJECT c_api/fusion_api.cpp c_api/api_table.cpp c_api/geomag_api.cpp c_api/driver_api.cpp c_api/calibration_api.cpp c_api/log_api.cpp)
 set_target_properties(skewmag_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(skewmag_objects
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

@@ -465,6 +465,7 @@ SKEWMAG_API const skewmag_api *skewmag_get_api(uint32_t version);
 /* ------------------------------------------------------------------------ */
 /* capability headers */
 #include "skewmag/driver.h"
+#include "skewmag/log.h"
 #include "skewmag/calibration.h"
 #include "skewmag/geomag.h"
 
