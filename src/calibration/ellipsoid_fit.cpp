@@ -309,6 +309,7 @@ FitResult solve_ellipsoid(const EllipsoidScatter& sc, const FitOptions& o, int s
     r.field_ut = o.field_ut > 0.0 ? o.field_ut : std::pow(mu.prod(), -1.0 / 6.0);
     r.hard_iron_ut = q.centre * scale;
     r.soft_iron = root * r.field_ut;
+    r.soft_iron = 0.5 * (r.soft_iron + r.soft_iron.transpose());  // exactly symmetric
     r.kind = FitKind::Ellipsoid;
     if (!check_fit(&r, o, sensor, q.rms_q, std::sqrt(mu(2) / mu(0)))) return r;
     Eigen::SelfAdjointEigenSolver<Mat3> dir(
@@ -377,6 +378,7 @@ FitResult solve_ellipsoid(const EllipsoidScatter& sc, const FitOptions& o, int s
   // platform; no vertical component for tilt compensation or norm checks).
   r.hard_iron_ut = e * q.centre * scale + normal * normal.dot(mean);
   r.soft_iron = e * (root * r.field_ut) * e.transpose() + normal * normal.transpose();
+  r.soft_iron = 0.5 * (r.soft_iron + r.soft_iron.transpose());  // exactly symmetric
   r.kind = FitKind::Planar;
   if (!check_fit(&r, o, sensor, q.rms_q, std::sqrt(mu(1) / mu(0)))) return r;
   const Mat3 cov = direction_covariance(mean, second, r.hard_iron_ut, r.soft_iron, r.field_ut);
