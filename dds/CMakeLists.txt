@@ -1,0 +1,39 @@
+# Cyclone DDS component (optional: SKEWMAG_WITH_DDS). The library's core does
+# not depend on DDS; this folder adds the IDL types, the publisher
+# skewmag-dds-pub, the subscriber skewmag-dds-sub and their tests.
+find_package(CycloneDDS REQUIRED)
+
+idlc_generate(TARGET skewmag_dds_idl
+  FILES ${CMAKE_CURRENT_SOURCE_DIR}/idl/ros_msgs.idl ${CMAKE_CURRENT_SOURCE_DIR}/idl/skewmag_msgs.idl
+  INCLUDES ${CMAKE_CURRENT_SOURCE_DIR}/idl
+  WARNINGS no-implicit-extensibility)
+
+# The generated C compiled once, without the project's -Werror (not our code).
+add_library(skewmag_dds_types STATIC)
+target_link_libraries(skewmag_dds_types PRIVATE skewmag_dds_idl PUBLIC CycloneDDS::ddsc)
+target_include_directories(skewmag_dds_types PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+add_dependencies(skewmag_dds_types skewmag_dds_idl)
+
+set(SKEWMAG_DDS_CONFIG ${CMAKE_CURRENT_SOURCE_DIR}/cyclonedds-loopback.xml)
+add_library(skewmag_dds_support STATIC src/mapping.cpp src/dds_common.cpp src/sources.cpp)
+target_include_directories(skewmag_dds_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(skewmag_dds_support PUBLIC skewmag_internal skewmag_dds_types PRIVATE skewmag_warnings)
+target_compile_definitions(skewmag_dds_support PRIVATE
+  SKEWMAG_DDS_CONFIG_INSTALLED="${CMAKE_INSTALL_FULL_DATADIR}/skewmag/cyclonedds-loopback.xml"
+  SKEWMAG_DDS_CONFIG_SOURCE="${SKEWMAG_DDS_CONFIG}")
+
+add_executable(skewmag_dds_pub src/publisher_main.cpp)
+set_target_properties(skewmag_dds_pub PROPERTIES OUTPUT_NAME skewmag-dds-pub)
+target_link_libraries(skewmag_dds_pub PRIVATE skewmag_dds_support skewmag_warnings)
+
+add_executable(skewmag_dds_sub src/subscriber_main.cpp)
+set_target_properties(skewmag_dds_sub PROPERTIES OUTPUT_NAME skewmag-dds-sub)
+target_link_libraries(skewmag_dds_sub PRIVATE skewmag_dds_support skewmag_warnings)
+
+install(TARGETS skewmag_dds_pub skewmag_dds_sub RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${SKEWMAG_DDS_CONFIG} DESTINATION ${CMAKE_INSTALL_DATADIR}/skewmag)
+install(FILES idl/ros_msgs.idl idl/skewmag_msgs.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/skewmag/idl)
+
+if(SKEWMAG_BUILD_TESTS)
+  add_subdirectory(test)
+endif()

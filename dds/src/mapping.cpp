@@ -1,0 +1,213 @@
+#include "mapping.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace skewmag::dds {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTeslaPerMicrotesla = 1e-6;
+// Roll and pitch are not estimated: a variance this large tells a ROS filter
+// to ignore them while yaw stays usable (−1 would discard the whole
+// orientation).
+constexpr double kNotEstimatedRad2 = 1e6;
+
+double finite_or_zero(double v) { return std::isfinite(v) ? v : 0.0; }
+
+void set_vec(geometry_msgs_msg_dds__Vector3_* v, const double a[3]) {
+  v->x = finite_or_zero(a[0]);
+  v->y = finite_or_zero(a[1]);
+  v->z = finite_or_zero(a[2]);
+}
+
+// out = m (3×3 row-major) · v
+void mul(const double m[9], const double v[3], double out[3]) {
+  for (int i = 0; i < 3; ++i) out[i] = m[3 * i] * v[0] + m[3 * i + 1] * v[1] + m[3 * i + 2] * v[2];
+}
+
+}  // namespace
+
+void stamp_from(std::int64_t base_ns, double t_s, std::int32_t* sec, std::uint32_t* nanosec) {
+  const double t = std::isfinite(t_s) ? t_s : 0.0;
+  const std::int64_t ns = base_ns + std::llround(t * 1e9);
+  std::int64_t s = ns / 1000000000;
+  std::int64_t r = ns % 1000000000;
+  if (r < 0) {
+    r += 1000000000;
+    --s;
+  }
+  *sec = static_cast<std::int32_t>(s);
+  *nanosec = static_cast<std::uint32_t>(r);
+}
+
+bool field_covariance_ut2(const skewmag_output& out, const double platform_ut[][3], int n,
+                          double cov_ut2[9]) {
+  double var[3];
+  for (int a = 0; a < 3; ++a) {
+    double mean = 0.0, sum_w2 = 0.0;
+    int weighted = 0;
+    for (int k = 0; k < n; ++k) {
+      const double w = out.weights[k][a];
+      if (!(w > 0.0) || !((out.valid_mask >> k) & 1u)) continue;
+      mean += w * platform_ut[k][a];
+      sum_w2 += w * w;
+      ++weighted;
+    }
+    if (weighted < 2 || !(1.0 - sum_w2 > 1e-9)) {
+      std::memset(cov_ut2, 0, 9 * sizeof(double));
+      return false;
+    }
+    double spread = 0.0;
+    for (int k = 0; k < n; ++k) {
+      const double w = out.weights[k][a];
+      if (!(w > 0.0) || !((out.valid_mask >> k) & 1u)) continue;
+      const double d = platform_ut[k][a] - mean;
+      spread += w * d * d;
+    }
+    spread /= 1.0 - sum_w2;
+    const double v = (spread > kAxisVarianceFloorUt2 ? spread : kAxisVarianceFloorUt2) * sum_w2;
+    if (!std::isfinite(v)) {
+      std::memset(cov_ut2, 0, 9 * sizeof(double));
+      return false;
+    }
+    var[a] = v;
+  }
+  std::memset(cov_ut2, 0, 9 * sizeof(double));
+  cov_ut2[0] = var[0];
+  cov_ut2[4] = var[1];
+  cov_ut2[8] = var[2];
+  return true;
+}
+
+double heading_variance_deg2(const double field_ut[3], const double cov_ut2[9]) {
+  const double bx = field_ut[0], by = field_ut[1];
+  const double h2 = bx * bx + by * by;
+  if (!(h2 > 0.0) || !(cov_ut2[0] > 0.0) || !(cov_ut2[4] > 0.0)) return 0.0;
+  // ∂ψ/∂Bx = By/h², ∂ψ/∂By = −Bx/h²
+  const double var_rad2 =
+      (by * by * cov_ut2[0] + bx * bx * cov_ut2[4] - 2.0 * bx * by * cov_ut2[1]) / (h2 * h2);
+  const double v = var_rad2 * (180.0 / kPi) * (180.0 / kPi);
+  return std::isfinite(v) && v > 0.0 ? v : 0.0;
+}
+
+void heading_quaternion_enu(double heading_deg, double q[4]) {
+  const double yaw = (90.0 - finite_or_zero(heading_deg)) * kPi / 180.0;
+  q[0] = 0.0;
+  q[1] = 0.0;
+  q[2] = std::sin(0.5 * yaw);
+  q[3] = std::cos(0.5 * yaw);
+}
+
+BuilderConfig::BuilderConfig() {
+  double r[3][9];
+  skewmag_mounting_preset_rotations(SKEWMAG_MOUNTING_PAPER, 3, r);
+  for (int k = 0; k < 3; ++k) std::memcpy(mounting[k], r[k], sizeof mounting[k]);
+  for (auto& c : calibration) skewmag_calibration_default(&c);
+}
+
+MessageBuilder::MessageBuilder(const BuilderConfig& c) : c_(c) {
+  std::memset(&mag_, 0, sizeof mag_);
+  std::memset(&imu_, 0, sizeof imu_);
+  std::memset(&diag_, 0, sizeof diag_);
+  std::memset(sensors_, 0, sizeof sensors_);
+  if (c_.sensor_count > SKEWMAG_MAX_SENSORS) c_.sensor_count = SKEWMAG_MAX_SENSORS;
+  // The messages only borrow these pointers; Cyclone's dds_write never frees them.
+  char* frame = const_cast<char*>(c_.frame_id.c_str());
+  mag_.header.frame_id = frame;
+  imu_.header.frame_id = frame;
+  diag_.header.frame_id = frame;
+  diag_.sensors._buffer = sensors_;
+  diag_.sensors._maximum = c_.sensor_count;
+  diag_.sensors._length = c_.sensor_count;
+  diag_.sensors._release = false;
+}
+
+void MessageBuilder::build(const skewmag_sample_set& set, const skewmag_output& out,
+                           std::int64_t stamp_base_ns, std::uint64_t sequence_number,
+                           std::int64_t acquired_monotonic_ns) {
+  const int n = static_cast<int>(c_.sensor_count);
+  builtin_interfaces_msg_dds__Time_ stamp;
+  stamp_from(stamp_base_ns, out.t, &stamp.sec, &stamp.nanosec);
+
+  // Per-sensor fields: Eq. 7's calibration, then the mounting R_k.
+  double platform[SKEWMAG_MAX_SENSORS][3] = {};
+  for (int k = 0; k < n; ++k) {
+    const skewmag_calibration& cal = c_.calibration[k];
+    double raw[3], d[3], s[3], cfield[3];
+    for (int i = 0; i < 3; ++i) raw[i] = finite_or_zero(set.field_ut[k][i]);
+    for (int i = 0; i < 3; ++i) d[i] = raw[i] - cal.hard_iron_ut[i];
+    mul(cal.soft_iron, d, s);
+    mul(cal.misalignment, s, cfield);
+    mul(c_.mounting[k], cfield, platform[k]);
+    skewmag_msgs_msg_dds__SensorDiagnostics_& sd = sensors_[k];
+    sd.flags = set.flags[k];
+    sd.valid = ((out.valid_mask >> k) & 1u) != 0;
+    sd.used = ((out.used_mask >> k) & 1u) != 0;
+    set_vec(&sd.raw_field_ut, raw);
+    set_vec(&sd.calibrated_field_ut, cfield);
+    set_vec(&sd.platform_field_ut, platform[k]);
+    set_vec(&sd.weight, out.weights[k]);
+    set_vec(&sd.joint_correlation, out.joint_correlation[k]);
+  }
+
+  double cov[9];
+  field_covariance_ut2(out, platform, n, cov);
+  const double heading_var = heading_variance_deg2(out.field_ut, cov);
+
+  mag_.header.stamp = stamp;
+  mag_.magnetic_field.x = finite_or_zero(out.field_ut[0]) * kTeslaPerMicrotesla;
+  mag_.magnetic_field.y = finite_or_zero(out.field_ut[1]) * kTeslaPerMicrotesla;
+  mag_.magnetic_field.z = finite_or_zero(out.field_ut[2]) * kTeslaPerMicrotesla;
+  for (int i = 0; i < 9; ++i) mag_.magnetic_field_covariance[i] = cov[i] * 1e-12;  // µT² → T²
+
+  imu_.header.stamp = stamp;
+  double q[4];
+  heading_quaternion_enu(out.heading_deg, q);
+  imu_.orientation.x = q[0];
+  imu_.orientation.y = q[1];
+  imu_.orientation.z = q[2];
+  imu_.orientation.w = q[3];
+  std::memset(imu_.orientation_covariance, 0, sizeof imu_.orientation_covariance);
+  if ((out.status & SKEWMAG_OUT_HEADING_VALID) != 0) {
+    imu_.orientation_covariance[0] = kNotEstimatedRad2;
+    imu_.orientation_covariance[4] = kNotEstimatedRad2;
+    imu_.orientation_covariance[8] = heading_var * (kPi / 180.0) * (kPi / 180.0);  // 0 = unknown
+  } else {
+    imu_.orientation_covariance[0] = -1.0;  // no heading from this set
+  }
+  imu_.angular_velocity = geometry_msgs_msg_dds__Vector3_{0.0, 0.0, 0.0};
+  std::memset(imu_.angular_velocity_covariance, 0, sizeof imu_.angular_velocity_covariance);
+  imu_.angular_velocity_covariance[0] = -1.0;
+  std::memset(imu_.linear_acceleration_covariance, 0, sizeof imu_.linear_acceleration_covariance);
+  if (set.has_accel) {
+    // Specific force FRD → FLU (y and z flip); covariance unknown (zeros).
+    imu_.linear_acceleration.x = finite_or_zero(set.accel[0]);
+    imu_.linear_acceleration.y = -finite_or_zero(set.accel[1]);
+    imu_.linear_acceleration.z = -finite_or_zero(set.accel[2]);
+  } else {
+    imu_.linear_acceleration = geometry_msgs_msg_dds__Vector3_{0.0, 0.0, 0.0};
+    imu_.linear_acceleration_covariance[0] = -1.0;
+  }
+
+  diag_.header.stamp = stamp;
+  diag_.sequence_number = sequence_number;
+  diag_.t = finite_or_zero(out.t);
+  diag_.acquired_monotonic_ns = acquired_monotonic_ns;
+  diag_.status = out.status;
+  diag_.valid_mask = out.valid_mask;
+  diag_.used_mask = out.used_mask;
+  diag_.method = static_cast<std::uint32_t>(c_.method);
+  diag_.heading_deg = finite_or_zero(out.heading_deg);
+  diag_.magnetic_heading_deg = finite_or_zero(out.magnetic_heading_deg);
+  diag_.heading_variance_deg2 = heading_var;
+  set_vec(&diag_.field_ut, out.field_ut);
+  set_vec(&diag_.direction, out.direction);
+  std::memcpy(diag_.field_covariance_ut2, cov, sizeof cov);
+  // The library has no disturbance score yet (the detection issue).
+  diag_.disturbance_valid = false;
+  diag_.disturbance_score = 0.0;
+}
+
+}  // namespace skewmag::dds

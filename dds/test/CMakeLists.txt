@@ -1,0 +1,39 @@
+# DDS tests (ctest label `dds`). Every test that starts a participant runs
+# through netns.sh (a private network namespace with only lo when root) and
+# with CYCLONEDDS_URI naming the loopback-only configuration.
+find_package(GTest REQUIRED)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+add_executable(dds_mapping_test dds_mapping_test.cpp)
+target_link_libraries(dds_mapping_test PRIVATE skewmag_dds_support GTest::gtest GTest::gtest_main skewmag_warnings)
+
+add_executable(dds_expected dds_expected.cpp)
+target_link_libraries(dds_expected PRIVATE skewmag_dds_support skewmag_warnings)
+
+# The ROS 2 side: types from IDL laid out as rosidl_generator_dds_idl writes it.
+set(_rosidl ${CMAKE_CURRENT_SOURCE_DIR}/../idl/rosidl)
+idlc_generate(TARGET dds_rosidl_types
+  FILES ${_rosidl}/builtin_interfaces/msg/dds_/Time_.idl ${_rosidl}/std_msgs/msg/dds_/Header_.idl
+        ${_rosidl}/geometry_msgs/msg/dds_/Vector3_.idl ${_rosidl}/sensor_msgs/msg/dds_/MagneticField_.idl
+  BASE_DIR ${_rosidl} INCLUDES ${_rosidl}
+  WARNINGS no-implicit-extensibility)
+add_executable(dds_ros_reader dds_ros_reader.c)
+target_link_libraries(dds_ros_reader PRIVATE dds_rosidl_types CycloneDDS::ddsc)
+
+set(_env "CYCLONEDDS_URI=file://${SKEWMAG_DDS_CONFIG}")
+set(_suite sh ${CMAKE_CURRENT_SOURCE_DIR}/netns.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_suite.py
+  --pub $<TARGET_FILE:skewmag_dds_pub> --sub $<TARGET_FILE:skewmag_dds_sub>
+  --expected $<TARGET_FILE:dds_expected> --ros-reader $<TARGET_FILE:dds_ros_reader>
+  --skewmag $<TARGET_FILE:skewmag_cli> --work ${CMAKE_CURRENT_BINARY_DIR}/work)
+
+add_test(NAME dds.mapping COMMAND dds_mapping_test)
+set_tests_properties(dds.mapping PROPERTIES LABELS dds TIMEOUT 30)
+# name → domain id (distinct, so that tests run in parallel without a namespace stay apart)
+set(_cases replay_10k:11 late_join:12 restart:13 no_subscriber:14 ros_types:15 bench:16 config:17)
+foreach(c IN LISTS _cases)
+  string(REPLACE ":" ";" pair ${c})
+  list(GET pair 0 name)
+  list(GET pair 1 domain)
+  add_test(NAME dds.${name} COMMAND ${_suite} --domain ${domain} ${name})
+  set_tests_properties(dds.${name} PROPERTIES LABELS dds TIMEOUT 60 ENVIRONMENT "${_env}")
+endforeach()

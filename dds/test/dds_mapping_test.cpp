@@ -1,0 +1,172 @@
+// The message mapping without DDS: stamps, units, frames, the covariance
+// derived from the sensor spread, and that nothing is ever NaN.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "mapping.hpp"
+
+namespace sd = skewmag::dds;
+
+namespace {
+
+skewmag_output output_with_weights(const double w[][3], int n) {
+  skewmag_output o;
+  std::memset(&o, 0, sizeof o);
+  o.struct_size = sizeof o;
+  for (int k = 0; k < n; ++k) {
+    for (int a = 0; a < 3; ++a) o.weights[k][a] = w[k][a];
+    o.valid_mask |= 1u << k;
+    o.used_mask |= 1u << k;
+  }
+  return o;
+}
+
+}  // namespace
+
+TEST(DdsMapping, StampRoundsToNanosecondsAndCarries) {
+  std::int32_t s;
+  std::uint32_t ns;
+  sd::stamp_from(0, 1.25, &s, &ns);
+  EXPECT_EQ(s, 1);
+  EXPECT_EQ(ns, 250000000u);
+  sd::stamp_from(0, 0.9999999999, &s, &ns);  // rounds up to the next second
+  EXPECT_EQ(s, 1);
+  EXPECT_EQ(ns, 0u);
+  sd::stamp_from(1700000000LL * 1000000000LL + 999999999LL, 1e-9, &s, &ns);
+  EXPECT_EQ(s, 1700000001);
+  EXPECT_EQ(ns, 0u);
+  sd::stamp_from(0, -0.5, &s, &ns);  // before the base: nanosec stays in [0, 1e9)
+  EXPECT_EQ(s, -1);
+  EXPECT_EQ(ns, 500000000u);
+  sd::stamp_from(5000000000LL, std::numeric_limits<double>::quiet_NaN(), &s, &ns);
+  EXPECT_EQ(s, 5);
+  EXPECT_EQ(ns, 0u);
+}
+
+TEST(DdsMapping, QuaternionIsEnuYawOfFluBody) {
+  double q[4];
+  sd::heading_quaternion_enu(90.0, q);  // facing east: yaw 0 in ENU
+  EXPECT_NEAR(q[2], 0.0, 1e-15);
+  EXPECT_NEAR(q[3], 1.0, 1e-15);
+  sd::heading_quaternion_enu(0.0, q);  // facing north: yaw +90°
+  EXPECT_NEAR(q[2], std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(q[3], std::sqrt(0.5), 1e-15);
+  sd::heading_quaternion_enu(180.0, q);  // south: yaw −90°
+  EXPECT_NEAR(q[2], -std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(q[3], std::sqrt(0.5), 1e-15);
+  EXPECT_EQ(q[0], 0.0);
+  EXPECT_EQ(q[1], 0.0);
+}
+
+TEST(DdsMapping, CovarianceFromWeightedSpread) {
+  // Equal weights, x readings 10, 12, 14: mean 12, s² = (4+0+4)/3 / (1 − 1/3) = 4,
+  // var = 4 · Σw² = 4/3. y identical readings → floor · 1/3.
+  const double w[3][3] = {{1.0 / 3, 1.0 / 3, 1.0 / 3}, {1.0 / 3, 1.0 / 3, 1.0 / 3}, {1.0 / 3, 1.0 / 3, 1.0 / 3}};
+  const double b[3][3] = {{10, 5, 1}, {12, 5, 2}, {14, 5, 3}};
+  const skewmag_output o = output_with_weights(w, 3);
+  double cov[9];
+  ASSERT_TRUE(sd::field_covariance_ut2(o, b, 3, cov));
+  EXPECT_NEAR(cov[0], 4.0 / 3.0, 1e-12);
+  EXPECT_NEAR(cov[4], sd::kAxisVarianceFloorUt2 / 3.0, 1e-15);
+  EXPECT_NEAR(cov[8], 1.0 / 3.0, 1e-12);  // s² = 1 on z
+  for (int i : {1, 2, 3, 5, 6, 7}) EXPECT_EQ(cov[i], 0.0);
+}
+
+TEST(DdsMapping, DownweightedSensorBarelyWidensTheCovariance) {
+  // Sensor 2 is disturbed (+30 µT on x) but the fusion gave it weight 0.02.
+  const double w[3][3] = {{0.49, 0.34, 0.34}, {0.49, 0.33, 0.33}, {0.02, 0.33, 0.33}};
+  const double b[3][3] = {{20, 0, 40}, {20.2, 0, 40}, {50, 0, 40}};
+  double cov[9];
+  ASSERT_TRUE(sd::field_covariance_ut2(output_with_weights(w, 3), b, 3, cov));
+  const double w_eq[3][3] = {{1.0 / 3, 1.0 / 3, 1.0 / 3}, {1.0 / 3, 1.0 / 3, 1.0 / 3}, {1.0 / 3, 1.0 / 3, 1.0 / 3}};
+  double cov_eq[9];
+  ASSERT_TRUE(sd::field_covariance_ut2(output_with_weights(w_eq, 3), b, 3, cov_eq));
+  EXPECT_LT(cov[0], cov_eq[0] / 5.0);
+  EXPECT_GT(cov[0], 0.0);
+}
+
+TEST(DdsMapping, OneWeightedSensorMeansUnknown) {
+  const double w[3][3] = {{1, 1, 1}, {0, 0, 0}, {0, 0, 0}};  // METHOD_RAW
+  const double b[3][3] = {{20, 0, 40}, {21, 0, 40}, {22, 0, 40}};
+  double cov[9];
+  for (double& c : cov) c = 7.0;
+  EXPECT_FALSE(sd::field_covariance_ut2(output_with_weights(w, 3), b, 3, cov));
+  for (double c : cov) EXPECT_EQ(c, 0.0);
+}
+
+TEST(DdsMapping, HeadingVarianceFromHorizontalField) {
+  // B = (20, 0): ψ = atan2(0, 20) = 0; ∂ψ/∂By = −1/20 → var = σy²/400 rad².
+  const double f[3] = {20, 0, 40};
+  const double cov[9] = {1, 0, 0, 0, 4, 0, 0, 0, 1};
+  const double v = sd::heading_variance_deg2(f, cov);
+  EXPECT_NEAR(v, 4.0 / 400.0 * (180.0 / M_PI) * (180.0 / M_PI), 1e-9);
+  const double zero_cov[9] = {};
+  EXPECT_EQ(sd::heading_variance_deg2(f, zero_cov), 0.0);
+  const double vertical[3] = {0, 0, 40};
+  EXPECT_EQ(sd::heading_variance_deg2(vertical, cov), 0.0);
+}
+
+TEST(DdsMapping, BuilderFillsRosMessagesInSiUnits) {
+  sd::BuilderConfig c;
+  c.frame_id = "mag_frame";
+  for (auto& m : c.mounting) {
+    std::memset(m, 0, sizeof m);
+    m[0] = m[4] = m[8] = 1.0;
+  }
+  c.calibration[1].hard_iron_ut[0] = 1.0;
+  sd::MessageBuilder b(c);
+  skewmag_sample_set s;
+  std::memset(&s, 0, sizeof s);
+  s.struct_size = sizeof s;
+  s.sensor_count = 3;
+  s.t = 2.5;
+  const double fields[3][3] = {{20, 1, 40}, {21, 1, 40}, {std::nan(""), 0, 0}};
+  std::memcpy(s.field_ut, fields, sizeof fields);
+  s.flags[2] = SKEWMAG_SAMPLE_MISSING;
+  skewmag_output o;
+  std::memset(&o, 0, sizeof o);
+  o.struct_size = sizeof o;
+  o.t = 2.5;
+  o.status = SKEWMAG_OUT_HEADING_VALID | SKEWMAG_OUT_SENSOR_DROPPED;
+  o.heading_deg = 357.0;
+  o.magnetic_heading_deg = 357.0;
+  o.field_ut[0] = 20.0;
+  o.field_ut[1] = 1.0;
+  o.field_ut[2] = 40.0;
+  o.valid_mask = 0x3;
+  o.used_mask = 0x3;
+  for (int a = 0; a < 3; ++a) o.weights[0][a] = o.weights[1][a] = 0.5;
+  b.build(s, o, 1000000000LL, 42, 123456789);
+
+  const auto& mag = b.magnetic_field();
+  EXPECT_STREQ(mag.header.frame_id, "mag_frame");
+  EXPECT_EQ(mag.header.stamp.sec, 3);
+  EXPECT_EQ(mag.header.stamp.nanosec, 500000000u);
+  EXPECT_DOUBLE_EQ(mag.magnetic_field.x, 20e-6);
+  EXPECT_DOUBLE_EQ(mag.magnetic_field.z, 40e-6);
+  // Calibrated x: 20 and 21 − 1 = 20 → floor; the covariance is in T².
+  EXPECT_NEAR(mag.magnetic_field_covariance[0], sd::kAxisVarianceFloorUt2 * 0.5 * 1e-12, 1e-30);
+
+  const auto& imu = b.imu();
+  EXPECT_GT(imu.orientation_covariance[8], 0.0);
+  EXPECT_EQ(imu.angular_velocity_covariance[0], -1.0);
+  EXPECT_EQ(imu.linear_acceleration_covariance[0], -1.0);
+
+  const auto& d = b.diagnostics();
+  EXPECT_EQ(d.sequence_number, 42u);
+  EXPECT_EQ(d.acquired_monotonic_ns, 123456789);
+  ASSERT_EQ(d.sensors._length, 3u);
+  EXPECT_EQ(d.sensors._buffer[1].calibrated_field_ut.x, 20.0);
+  EXPECT_FALSE(d.sensors._buffer[2].valid);
+  EXPECT_EQ(d.sensors._buffer[2].raw_field_ut.x, 0.0);  // NaN never leaves
+  EXPECT_EQ(d.sensors._buffer[2].flags, SKEWMAG_SAMPLE_MISSING);
+  EXPECT_FALSE(d.disturbance_valid);
+
+  // No heading: the orientation is flagged absent.
+  o.status = SKEWMAG_OUT_HEADING_HELD | SKEWMAG_OUT_NO_VALID_SENSOR;
+  b.build(s, o, 0, 43, 0);
+  EXPECT_EQ(b.imu().orientation_covariance[0], -1.0);
+}

@@ -1,0 +1,343 @@
+#!/usr/bin/env python3
+"""DDS end-to-end tests: skewmag-dds-pub and skewmag-dds-sub (or the
+rosidl-typed reader) as separate processes on loopback.
+
+Run by ctest through netns.sh (private network namespace with only lo when
+root), with CYCLONEDDS_URI naming dds/cyclonedds-loopback.xml. One case per
+invocation; each is bounded in time and prints what it measured.
+"""
+import argparse
+import csv
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+IGNORED = {"acquired_monotonic_ns", "latency_ns"}
+
+
+class Failure(Exception):
+    pass
+
+
+def check(ok, what):
+    print(("ok: " if ok else "FAIL: ") + what, flush=True)
+    if not ok:
+        raise Failure(what)
+
+
+class Ctx:
+    def __init__(self, a):
+        self.a = a
+        self.dir = os.path.join(a.work, a.case)
+        os.makedirs(self.dir, exist_ok=True)
+        self.procs = []
+
+    def path(self, name):
+        return os.path.join(self.dir, name)
+
+    def start(self, name, cmd, env=None):
+        out = open(self.path(name + ".out"), "w")
+        err = open(self.path(name + ".err"), "w")
+        print("$ " + " ".join(cmd), flush=True)
+        p = subprocess.Popen(cmd, stdout=out, stderr=err, env=env)
+        p.name = name
+        self.procs.append(p)
+        return p
+
+    def wait(self, p, timeout):
+        try:
+            rc = p.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+            raise Failure(f"{p.name} did not finish within {timeout} s")
+        return rc
+
+    def text(self, name, stream="err"):
+        with open(self.path(f"{name}.{stream}")) as f:
+            return f.read()
+
+    def cleanup(self):
+        for p in self.procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+
+    def pub(self, *args):
+        return [self.a.pub, "--domain", str(self.a.domain), *args]
+
+    def sub(self, *args):
+        return [self.a.sub, "--domain", str(self.a.domain), *args]
+
+    def make_log(self, name, seconds):
+        path = self.path(name)
+        subprocess.run([self.a.skewmag, "simulate", "magnet-pass", "--duration", str(seconds), "--out", path],
+                       check=True)
+        subprocess.run([self.a.expected, path, path], check=True, stdout=subprocess.DEVNULL)
+        return path
+
+
+def summary(text, prog):
+    """key=value pairs of a skewmag-dds-sub summary line."""
+    for line in text.splitlines():
+        if line.startswith(prog + ":") and "diagnostics=" in line:
+            return {k: float(v) for k, v in re.findall(r"(\w+)=([-0-9.]+)", line)}
+    raise Failure(f"no summary line from {prog}")
+
+
+def pub_summary(text):
+    m = re.search(r"sent (\d+) samples \(mag (\d+), heading (\d+), diagnostics (\d+)\) in ([0-9.]+) s "
+                  r"\((\d+) samples/s\).*write errors (\d+)", text)
+    if not m:
+        raise Failure("no summary line from skewmag-dds-pub:\n" + text)
+    keys = ["sent", "mag", "heading", "diagnostics", "elapsed", "rate", "errors"]
+    return dict(zip(keys, map(float, m.groups())))
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    # A reader killed mid-write may leave a partial last row.
+    if body and len(body[-1]) != len(header):
+        body = body[:-1]
+    return header, body
+
+
+def project(header, rows):
+    keep = [i for i, h in enumerate(header) if h not in IGNORED]
+    return [tuple(r[i] for i in keep) for r in rows], [header[i] for i in keep]
+
+
+def compare(expected_prefix, got_prefix, topics, mode):
+    """mode 'all': every expected row, in order. 'contiguous': a gap-free run of
+    expected rows ending at the last one. Returns {topic: (first_index, count)}."""
+    result = {}
+    for topic in topics:
+        eh, er = read_csv(f"{expected_prefix}.{topic}.csv")
+        gh, gr = read_csv(f"{got_prefix}.{topic}.csv")
+        check(eh == gh, f"{topic}: CSV columns agree")
+        e, names = project(eh, er)
+        g, _ = project(gh, gr)
+        check(len(g) > 0, f"{topic}: received samples")
+        if mode == "all":
+            check(len(g) == len(e), f"{topic}: received {len(g)} of {len(e)} samples")
+            first = 0
+        else:
+            # (stamp_sec, stamp_nanosec) identifies a row (--stamp recorded).
+            index = {row[:2]: i for i, row in enumerate(e)}
+            check(g[0][:2] in index, f"{topic}: first received sample is one the fusion produced")
+            first = index[g[0][:2]]
+        bad = [i for i, row in enumerate(g) if first + i >= len(e) or row != e[first + i]]
+        if bad:
+            i = bad[0]
+            exp = e[first + i] if first + i < len(e) else None
+            diff = [names[j] for j in range(len(names)) if exp is None or g[i][j] != exp[j]]
+            check(False, f"{topic}: received row {i} differs from the fusion's row {first + i} in {diff[:8]}")
+        check(True, f"{topic}: {len(g)} samples equal field by field to the fusion's rows "
+                    f"{first}..{first + len(g) - 1}, in order")
+        result[topic] = (first, len(g))
+    return result
+
+
+def case_replay_10k(c):
+    log = c.make_log("log10k.csv", 100)  # 100 Hz x 100 s = 10,000 sample sets
+    subprocess.run([c.a.skewmag, "replay", log, "--method", "correlation", "--out", c.path("replay.csv")], check=True)
+    s = c.start("sub", c.sub("--csv", c.path("got"), "--count", "10000", "--duration", "45"))
+    p = c.start("pub", c.pub("--replay", log, "--fast", "--stamp", "recorded", "--history", "all",
+                             "--wait-subscribers", "1", "--linger", "10"))
+    check(c.wait(p, 50) == 0, "publisher exits 0")
+    check(c.wait(s, 50) == 0, "subscriber exits 0")
+    ps = pub_summary(c.text("pub"))
+    ss = summary(c.text("sub", "out"), "skewmag-dds-sub")
+    print(f"publisher: {ps['sent']:.0f} samples in {ps['elapsed']:.3f} s = {ps['rate']:.0f} samples/s (x3 topics)")
+    print(f"subscriber: latency median {ss['latency_us_median']:.0f} us, p99 {ss['latency_us_p99']:.0f} us, "
+          f"rate {ss['rate_hz']:.0f}/s")
+    check(ps["sent"] == 10000 and ps["errors"] == 0, "publisher sent 10000 samples without a write error")
+    check(ss["diagnostics"] == 10000 and ss["mag"] == 10000 and ss["heading"] == 10000,
+          "subscriber received 10000 samples on each topic")
+    check(ss["gaps"] == 0 and ss["missing"] == 0 and ss["out_of_order"] == 0 and ss["first_seq"] == 0
+          and ss["last_seq"] == 9999, "sequence 0..9999 without gap, in order")
+    compare(log, c.path("got"), ["mag", "heading", "diag"], "all")
+    # Independently of the mapping code: the CLI's own replay of the same log.
+    rh, rr = read_csv(c.path("replay.csv"))
+    dh, dr = read_csv(c.path("got.diag.csv"))
+    hi, mi, si = dh.index("heading_deg"), dh.index("magnetic_heading_deg"), dh.index("status")
+    worst = 0.0
+    for a, b in zip(rr, dr):
+        worst = max(worst, abs(float(a[1]) - float(b[hi])), abs(float(a[2]) - float(b[mi])))
+        if int(a[3]) != int(b[si]):
+            check(False, f"status differs from `skewmag replay` at t={a[0]}")
+    check(len(rr) == len(dr) and worst <= 0.5e-4 + 1e-9,
+          f"headings equal `skewmag replay` to its 4 printed decimals (worst {worst:.2e} deg)")
+
+
+def case_late_join(c):
+    log = c.make_log("log5s.csv", 5)
+    p = c.start("pub", c.pub("--replay", log, "--stamp", "recorded"))
+    time.sleep(1.5)
+    s = c.start("sub", c.sub("--csv", c.path("got"), "--idle-timeout", "1.5", "--duration", "20"))
+    check(c.wait(p, 20) == 0, "publisher exits 0")
+    check(c.wait(s, 20) == 0, "subscriber exits 0")
+    ps = pub_summary(c.text("pub"))
+    ss = summary(c.text("sub", "out"), "skewmag-dds-sub")
+    check(ps["sent"] == 500 and ps["errors"] == 0, "publisher sent all 500 samples")
+    check(ss["first_seq"] >= 50, f"the subscriber joined late (first sequence number {ss['first_seq']:.0f})")
+    check(ss["last_seq"] == 499 and ss["gaps"] == 0 and ss["out_of_order"] == 0,
+          "from its first sample on it received every sample to the last, in order")
+    r = compare(log, c.path("got"), ["mag", "heading", "diag"], "contiguous")
+    check(r["diag"][0] == ss["first_seq"] and r["diag"][0] + r["diag"][1] == 500,
+          "the diagnostics rows are the fusion's rows first_seq..499")
+
+
+def case_restart(c):
+    log = c.make_log("log6s.csv", 6)
+    a = c.start("sub_a", c.sub("--csv", c.path("got_a"), "--duration", "20"))
+    p = c.start("pub", c.pub("--replay", log, "--stamp", "recorded", "--wait-subscribers", "1"))
+    t0 = time.monotonic()
+    time.sleep(2.0)
+    a.send_signal(signal.SIGKILL)  # a crash: no clean unmatching, its lease has to run out
+    a.wait()
+    time.sleep(0.5)
+    b = c.start("sub_b", c.sub("--csv", c.path("got_b"), "--idle-timeout", "1.5", "--duration", "20"))
+    check(c.wait(p, 25) == 0, "publisher exits 0")
+    took = time.monotonic() - t0
+    check(c.wait(b, 20) == 0, "restarted subscriber exits 0")
+    ps = pub_summary(c.text("pub"))
+    ss = summary(c.text("sub_b", "out"), "skewmag-dds-sub")
+    print(f"publisher ran {took:.2f} s for 6 s of data; restarted subscriber got {ss['first_seq']:.0f}..{ss['last_seq']:.0f}")
+    check(ps["sent"] == 600 and ps["errors"] == 0, "publisher sent all 600 samples without a write error")
+    check(took < 6.0 + 2.0 + 1.5, "the killed reader did not stall the publisher")
+    ra = compare(log, c.path("got_a"), ["diag"], "contiguous")
+    check(ra["diag"][0] == 0, "the killed subscriber's rows were correct from sample 0 until it died")
+    check(ss["last_seq"] == 599 and ss["gaps"] == 0 and ss["out_of_order"] == 0,
+          "the restarted subscriber received every sample from its first to the last")
+    compare(log, c.path("got_b"), ["mag", "heading", "diag"], "contiguous")
+
+
+def rss_kib(pid):
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    raise Failure("no VmRSS")
+
+
+def case_no_subscriber(c):
+    p = c.start("pub", c.pub("--sim", "--fast"))
+    time.sleep(1.0)
+    check(p.poll() is None, "publisher runs with no subscriber")
+    samples = []
+    for _ in range(8):
+        samples.append(rss_kib(p.pid))
+        time.sleep(0.5)
+    check(p.poll() is None, "publisher still runs after 5 s")
+    p.send_signal(signal.SIGTERM)
+    check(c.wait(p, 10) == 0, "SIGTERM: clean shutdown, exit 0")
+    ps = pub_summary(c.text("pub"))
+    growth = samples[-1] - samples[0]
+    print(f"RSS over 3.5 s of publishing: {samples} KiB; growth {growth} KiB; "
+          f"{ps['sent']:.0f} samples ({ps['rate']:.0f}/s)")
+    check("stopped by signal" in c.text("pub"), "summary line says it was stopped by the signal")
+    check(ps["sent"] > 20000 and ps["errors"] == 0, "it kept publishing (no write error)")
+    # 1 byte per sample leaked would be > 60 KiB here.
+    check(growth <= 64, f"memory does not grow ({growth} KiB over {samples[0]} KiB)")
+
+
+def case_ros_types(c):
+    log = c.make_log("log3s.csv", 3)
+    r = c.start("ros", [c.a.ros_reader, "rt/imu/mag", "300", c.path("ros.mag.csv"), "20", str(c.a.domain)])
+    p = c.start("pub", c.pub("--replay", log, "--stamp", "recorded", "--heading-topic", "none",
+                             "--diag-topic", "none", "--wait-subscribers", "2"))
+    check(c.wait(p, 20) == 0, "publisher exits 0")
+    rc = c.wait(r, 25)
+    print(c.text("ros", "out"), end="")
+    check(rc == 0, "the rosidl-typed reader's checks pass")
+    compare(log, c.path("ros"), ["mag"], "all")
+
+
+def case_bench(c):
+    # (1) the live rate: simulated platform at 100 Hz
+    s = c.start("sub100", c.sub("--idle-timeout", "1", "--duration", "15", "--mag-topic", "none",
+                                "--heading-topic", "none"))
+    p = c.start("pub100", c.pub("--sim", "--duration", "5", "--wait-subscribers", "1"))
+    check(c.wait(p, 15) == 0 and c.wait(s, 15) == 0, "100 Hz run finished")
+    a = summary(c.text("sub100", "out"), "skewmag-dds-sub")
+    # (2) flat out: the simulated platform as fast as it goes, 20,000 samples, keep-all
+    s = c.start("subfast", c.sub("--count", "20000", "--duration", "30"))
+    p = c.start("pubfast", c.pub("--sim", "--fast", "--count", "20000", "--history", "all",
+                                 "--wait-subscribers", "1", "--linger", "10"))
+    check(c.wait(p, 40) == 0 and c.wait(s, 40) == 0, "flat-out run finished")
+    b = summary(c.text("subfast", "out"), "skewmag-dds-sub")
+    pb = pub_summary(c.text("pubfast"))
+    # (3) flat out with the default writer QoS (reliable keep-last 10): what a
+    # reader that keeps up gets when the writer never blocks
+    s = c.start("subkl", c.sub("--idle-timeout", "1", "--duration", "30"))
+    p = c.start("pubkl", c.pub("--sim", "--fast", "--count", "20000", "--wait-subscribers", "1"))
+    check(c.wait(p, 40) == 0 and c.wait(s, 40) == 0, "keep-last run finished")
+    k = summary(c.text("subkl", "out"), "skewmag-dds-sub")
+    print("BENCH sim 100 Hz, diagnostics only: %d samples, latency median %.0f us, p99 %.0f us, max %.0f us"
+          % (a["diagnostics"], a["latency_us_median"], a["latency_us_p99"], a["latency_us_max"]))
+    print("BENCH sim flat out, 3 topics, keep-all: publisher %.0f samples/s, subscriber %.0f/s, %d/20000 "
+          "received, latency median %.0f us, p99 %.0f us"
+          % (pb["rate"], b["rate_hz"], b["diagnostics"], b["latency_us_median"], b["latency_us_p99"]))
+    print("BENCH sim flat out, 3 topics, keep-last 10 (default): %d/20000 received, %d missing in %d gaps"
+          % (k["diagnostics"], k["missing"], k["gaps"]))
+
+
+def case_config(c):
+    env = dict(os.environ)
+    env.pop("CYCLONEDDS_URI", None)
+    p = c.start("default", c.pub("--sim", "--fast", "--count", "50"), env=env)
+    check(c.wait(p, 20) == 0, "without CYCLONEDDS_URI the publisher runs")
+    check("cyclonedds-loopback.xml" in c.text("default"), "... and it chose the loopback-only configuration")
+    p = c.start("missing", c.pub("--dds-config", "/nonexistent.xml", "--count", "1"))
+    check(c.wait(p, 10) == 1 and "cannot read DDS configuration" in c.text("missing"),
+          "a missing --dds-config is refused")
+    p = c.start("bus", c.pub("--bus", "/dev/i2c-nonexistent", "--count", "1"))
+    check(c.wait(p, 10) == 1 and "/dev/i2c-nonexistent" in c.text("bus"),
+          "--bus with a missing node fails with a clear error")
+    for bad in (["--reliability", "sometimes"], ["--depth", "0"], ["--sim", "--replay", "x"], ["--frobnicate"]):
+        p = c.start("bad", c.pub(*bad))
+        check(c.wait(p, 10) == 2, f"bad arguments {bad} exit 2")
+    p = c.start("help", [c.a.sub, "--help"])
+    check(c.wait(p, 10) == 0, "subscriber --help")
+
+
+CASES = {n[5:]: f for n, f in globals().items() if n.startswith("case_")}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    for opt in ("--pub", "--sub", "--expected", "--ros-reader", "--skewmag", "--work"):
+        ap.add_argument(opt, required=True)
+    ap.add_argument("--domain", type=int, default=0)
+    ap.add_argument("case", choices=sorted(CASES))
+    a = ap.parse_args()
+    if not os.environ.get("CYCLONEDDS_URI", "").endswith("cyclonedds-loopback.xml"):
+        print("CYCLONEDDS_URI must name the loopback-only configuration", file=sys.stderr)
+        return 2
+    c = Ctx(a)
+    t0 = time.monotonic()
+    try:
+        CASES[a.case](c)
+    except Failure as e:
+        print(f"dds.{a.case}: FAILED: {e}")
+        for p in c.procs:
+            for stream in ("out", "err"):
+                try:
+                    print(f"--- {p.name}.{stream}\n" + c.text(p.name, stream)[-3000:])
+                except OSError:
+                    pass
+        return 1
+    finally:
+        c.cleanup()
+    print(f"dds.{a.case}: passed in {time.monotonic() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
