@@ -480,7 +480,9 @@ skewmag_status skewmag_fusion_last_output(const skewmag_fusion* fusion, skewmag_
   SKEWMAG_TRY {
     if (!live(fusion) || !output) return SKEWMAG_ERR_NULL;
     if (!output_size_ok(output)) return SKEWMAG_ERR_STRUCT_SIZE;
-    copy_out(fusion->fusion.last_output(), output);
+    skewmag_output full;
+    fusion->fusion.last_output(full);
+    copy_out(full, output);
     return SKEWMAG_OK;
   }
   SKEWMAG_CATCH_ALL

@@ -19,6 +19,22 @@ namespace skewmag::fusion {
 template <typename S, int N>
 class Engine {
  public:
+  // What one update produced, kept by the engine so that the last output can
+  // be read back later without the handle copying a whole skewmag_output
+  // (rows k >= N are always zero) on every update.
+  struct Result {
+    std::uint32_t status = 0;
+    double t = 0.0;
+    double heading_deg = 0.0;
+    double magnetic_heading_deg = 0.0;
+    double field_ut[3] = {0, 0, 0};
+    double direction[3] = {0, 0, 0};
+    double weights[N][3] = {};
+    double joint_correlation[N][3] = {};
+    std::uint8_t valid_mask = 0;
+    std::uint8_t used_mask = 0;
+  };
+
   static std::size_t ring_bytes(const Settings& s) {
     return s.method == Method::Correlation ? WindowStats<S, N>::ring_bytes(s.window) : 0;
   }
@@ -50,12 +66,37 @@ class Engine {
     kalman_ready_ = false;
     last_heading_ = 0.0;
     last_magnetic_heading_ = 0.0;
+    last_ = Result{};
+  }
+
+  // The latest update's output (all zero, status 0, before the first).
+  void last_output(skewmag_output& o) const {
+    std::memset(&o, 0, sizeof o);
+    o.struct_size = sizeof o;
+    o.status = last_.status;
+    o.t = last_.t;
+    o.heading_deg = last_.heading_deg;
+    o.magnetic_heading_deg = last_.magnetic_heading_deg;
+    for (int a = 0; a < 3; ++a) {
+      o.field_ut[a] = last_.field_ut[a];
+      o.direction[a] = last_.direction[a];
+    }
+    std::memcpy(o.weights, last_.weights, sizeof last_.weights);
+    std::memcpy(o.joint_correlation, last_.joint_correlation, sizeof last_.joint_correlation);
+    o.valid_mask = last_.valid_mask;
+    o.used_mask = last_.used_mask;
   }
 
   // `in` is validated by the caller (sensor count, finite t and accel).
-  void update(const skewmag_sample_set& in, skewmag_output& out) {
-    std::memset(&out, 0, sizeof out);
-    out.struct_size = sizeof out;
+  void update(const skewmag_sample_set& in, skewmag_output& o) {
+    compute(in);
+    last_output(o);
+  }
+
+ private:
+  void compute(const skewmag_sample_set& in) {
+    Result& out = last_;
+    out = Result{};
     out.t = in.t;
 
     // Eq. 5: calibrate, rotate to the platform frame, normalise.
@@ -75,7 +116,8 @@ class Engine {
       for (int i = 0; i < 3; ++i) p[i] = a_[k][i][0] * d[0] + a_[k][i][1] * d[1] + a_[k][i][2] * d[2];
       const S n = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
       if (!(n > S(0)) || !std::isfinite(n)) continue;
-      for (int i = 0; i < 3; ++i) u[k][i] = p[i] / n;
+      const S inv = S(1) / n;
+      for (int i = 0; i < 3; ++i) u[k][i] = p[i] * inv;
       norm[k] = n;
       valid = static_cast<std::uint8_t>(valid | (1u << k));
     }
@@ -101,9 +143,10 @@ class Engine {
       }
     if (n_used > 0) mean_norm /= static_cast<S>(n_used);
     const S fn = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    const S scale = fn > S(0) ? mean_norm / fn : S(0);
     for (int a = 0; a < 3; ++a) {
       out.direction[a] = static_cast<double>(f[a]);
-      out.field_ut[a] = fn > S(0) ? static_cast<double>(f[a] / fn * mean_norm) : 0.0;
+      out.field_ut[a] = static_cast<double>(f[a] * scale);
     }
 
     S acc[3];
@@ -125,15 +168,14 @@ class Engine {
     out.heading_deg = last_heading_;
   }
 
- private:
-  static void equal_weights(std::uint8_t mask, int axis, skewmag_output& out) {
+  static void equal_weights(std::uint8_t mask, int axis, Result& out) {
     int count = 0;
     for (int k = 0; k < N; ++k) count += (mask >> k) & 1;
-    for (int k = 0; k < N; ++k)
-      out.weights[k][axis] = (mask & (1u << k)) ? 1.0 / count : 0.0;
+    const double w = 1.0 / count;
+    for (int k = 0; k < N; ++k) out.weights[k][axis] = (mask & (1u << k)) ? w : 0.0;
   }
 
-  std::uint8_t fuse_raw(const S (&u)[N][3], std::uint8_t valid, S (&f)[3], skewmag_output& out) {
+  std::uint8_t fuse_raw(const S (&u)[N][3], std::uint8_t valid, S (&f)[3], Result& out) {
     if (!(valid & (1u << raw_sensor_))) return 0;
     for (int a = 0; a < 3; ++a) {
       f[a] = u[raw_sensor_][a];
@@ -145,7 +187,7 @@ class Engine {
   // Field direction as a random walk, each valid sensor's normalised vector a
   // direct measurement of it (H = I, R = r·I); P stays r-scaled isotropic, so
   // the 3×3 filter is three identical scalar filters updated sensor by sensor.
-  std::uint8_t fuse_kalman(const S (&u)[N][3], std::uint8_t valid, S (&f)[3], skewmag_output& out) {
+  std::uint8_t fuse_kalman(const S (&u)[N][3], std::uint8_t valid, S (&f)[3], Result& out) {
     if (valid == 0) {
       if (kalman_ready_) kp_ += kq_;
       return 0;
@@ -186,7 +228,7 @@ class Engine {
   }
 
   std::uint8_t fuse_correlation(const S (&u)[N][3], std::uint8_t valid, S (&f)[3],
-                                skewmag_output& out) {
+                                Result& out) {
     window_.push(u, valid);
     if (valid == 0) return 0;
     std::uint8_t ready = 0;
@@ -209,12 +251,15 @@ class Engine {
     const S flat_limit = min_var_ * static_cast<S>(window_.window());
     for (int a = 0; a < 3; ++a) {
       // Pearson r (Eq. 15) for every pair of ready sensors on this axis.
-      S var[N];
+      // 1/√C_kk once per sensor, so a pair costs two products instead of a
+      // square root and a division (n sensors, n(n-1)/2 pairs).
+      S inv_sd[N];
       bool flat[N];
       bool all_flat = true;
       for (int k = 0; k < N; ++k) {
-        var[k] = (ready & (1u << k)) ? window_.comoment(a, k, k) : S(0);
-        flat[k] = !(var[k] >= flat_limit);
+        const S var = (ready & (1u << k)) ? window_.comoment(a, k, k) : S(0);
+        flat[k] = !(var >= flat_limit);
+        inv_sd[k] = flat[k] ? S(0) : S(1) / std::sqrt(var);
         if ((ready & (1u << k)) && !flat[k]) all_flat = false;
       }
       if (all_flat) {
@@ -229,7 +274,7 @@ class Engine {
         for (int j = i + 1; j < N; ++j) {
           S rij = S(0);
           if ((ready & (1u << i)) && (ready & (1u << j)))
-            rij = pearson(window_.comoment(a, i, j), var[i], var[j], flat[i] || flat[j]);
+            rij = pearson_scaled(window_.comoment(a, i, j), inv_sd[i], inv_sd[j], flat[i] || flat[j]);
           r[i][j] = r[j][i] = rij;
         }
       }
@@ -248,7 +293,8 @@ class Engine {
       if (!(total > S(1e-12))) {
         equal_weights(ready, a, out);
       } else {
-        for (int k = 0; k < N; ++k) out.weights[k][a] = static_cast<double>(omega[k] / total);
+        const S inv_total = S(1) / total;
+        for (int k = 0; k < N; ++k) out.weights[k][a] = static_cast<double>(omega[k] * inv_total);
       }
       // Eq. 7: the fused (normalised) field.
       for (int k = 0; k < N; ++k)
@@ -290,6 +336,7 @@ class Engine {
   bool kalman_ready_ = false;
   double last_heading_ = 0.0;
   double last_magnetic_heading_ = 0.0;
+  Result last_;
 };
 
 }  // namespace skewmag::fusion

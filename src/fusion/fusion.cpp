@@ -14,6 +14,7 @@ struct EngineOps {
   void (*set_transform)(void*, int, const double (&)[3][3], const double (&)[3]);
   void (*reset)(void*);
   void (*update)(void*, const skewmag_sample_set&, skewmag_output&);
+  void (*last_output)(const void*, skewmag_output&);
 };
 
 namespace {
@@ -37,6 +38,7 @@ constexpr EngineOps make_ops() {
       [](void* e, const skewmag_sample_set& in, skewmag_output& out) {
         static_cast<E*>(e)->update(in, out);
       },
+      [](const void* e, skewmag_output& out) { static_cast<const E*>(e)->last_output(out); },
   };
 }
 
@@ -59,8 +61,6 @@ EngineLayout Fusion::layout(const Settings& s) {
 void Fusion::attach(const Settings& s, void* engine_memory, void* ring_memory) {
   settings_ = s;
   for (auto& c : calibration_) c = Calibration{};
-  last_ = skewmag_output{};
-  last_.struct_size = sizeof last_;
   ops_ = ops_for(s);
   engine_ = ops_->construct(engine_memory, s, ring_memory);
   for (int k = 0; k < s.sensors; ++k) push_transform(k);
@@ -89,15 +89,10 @@ void Fusion::push_transform(int k) {
   ops_->set_transform(engine_, k, a, c.hard_iron);
 }
 
-void Fusion::reset() {
-  ops_->reset(engine_);
-  last_ = skewmag_output{};
-  last_.struct_size = sizeof last_;
-}
+void Fusion::reset() { ops_->reset(engine_); }
 
-void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) {
-  ops_->update(engine_, in, out);
-  last_ = out;
-}
+void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) { ops_->update(engine_, in, out); }
+
+void Fusion::last_output(skewmag_output& out) const { ops_->last_output(engine_, out); }
 
 }  // namespace skewmag::fusion

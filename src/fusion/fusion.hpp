@@ -33,14 +33,15 @@ class Fusion {
   void update(const skewmag_sample_set& in, skewmag_output& out);
 
   const Settings& settings() const { return settings_; }
-  const skewmag_output& last_output() const { return last_; }
+  // The latest update's output (all zero, status 0, before the first); the
+  // engine keeps it, so update() copies nothing extra.
+  void last_output(skewmag_output& out) const;
 
  private:
   void push_transform(int sensor);
 
   Settings settings_;
   Calibration calibration_[kMaxSensors];
-  skewmag_output last_{};
   const EngineOps* ops_ = nullptr;
   void* engine_ = nullptr;
 };

@@ -8,6 +8,7 @@ namespace skewmag::fusion {
 
 // Wraps degrees into [0, 360).
 inline double wrap_deg(double deg) {
+  if (deg >= 0.0 && deg < 360.0) return deg;  // what fmod would return, without it
   double w = std::fmod(deg, 360.0);
   if (w < 0.0) w += 360.0;
   if (w >= 360.0) w -= 360.0;  // fmod of a value just below 0 can round to 360

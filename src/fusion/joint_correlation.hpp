@@ -28,6 +28,18 @@ S pearson(S cxy, S cxx, S cyy, bool flat) {
   return r;
 }
 
+// The same from cxy and the inverse standard deviations 1/√cxx, 1/√cyy
+// (both > 0 unless flat), as the engine computes them once per sensor.
+template <typename S>
+S pearson_scaled(S cxy, S inv_sd_x, S inv_sd_y, bool flat) {
+  if (flat) return S(0);
+  const S r = cxy * inv_sd_x * inv_sd_y;
+  if (!(r == r)) return S(0);
+  if (r > S(1) - pearson_snap<S>()) return S(1);
+  if (r < pearson_snap<S>() - S(1)) return S(-1);
+  return r;
+}
+
 // Eq. 14 for exactly two other sensors a, b:
 //   ρ² = (r_ηa² + r_ηb² ∓ 2·r_ηa·r_ηb·r_ab) / (1 - r_ab² + ε).
 // textbook (the multiple-correlation coefficient) uses '-', printed uses '+'.

@@ -46,6 +46,7 @@ class WindowStats {
 
   void init(int window, void* ring) {
     window_ = window;
+    inv_window_ = S(1) / static_cast<S>(window);
     values_ = static_cast<S*>(ring);
     reset();
   }
@@ -128,7 +129,7 @@ class WindowStats {
 
   // The sliding replace above, oldest sample `slot` out, v in.
   void replace(Acc& acc, const S* slot, const S (&v)[3][N]) const {
-    const S inv = S(1) / static_cast<S>(window_);
+    const S inv = inv_window_;
     for (int a = 0; a < 3; ++a) {
       S d[N], old_dev[N], new_dev[N];
       for (int k = 0; k < N; ++k) {
@@ -169,6 +170,7 @@ class WindowStats {
   S last_valid_[3][N];
   S* values_ = nullptr;
   int window_ = 0;
+  S inv_window_ = S(0);
   int head_ = 0;
   int count_ = 0;
   int dirty_[N];
