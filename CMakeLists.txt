@@ -32,6 +32,13 @@ target_compile_options(skewmag_warnings INTERFACE -Wall -Wextra -Wshadow
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
+# Bare metal (cmake/arm-none-eabi.cmake, preset cortex-m4f): only the firmware
+# example, which compiles the engine and driver sources it needs itself.
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  add_subdirectory(examples/firmware)
+  return()
+endif()
+
 add_subdirectory(src)
 if(SKEWMAG_BUILD_TOOLS)
   add_subdirectory(tools)

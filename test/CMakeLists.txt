@@ -21,3 +21,22 @@ if(TARGET threads_test)
   target_link_libraries(threads_test PRIVATE Threads::Threads)
 endif()
 add_subdirectory(fuzz)
+
+# The shared object's exports equal the header's SKEWMAG_API declarations.
+add_test(NAME abi.exports COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.sh
+  $<TARGET_FILE:skewmag> ${PROJECT_SOURCE_DIR}/include)
+
+# A plain C host that reaches the library only through dlopen + skewmag_get_api.
+add_executable(dlopen_host_test dlopen_host_test.c)
+target_include_directories(dlopen_host_test PRIVATE ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(dlopen_host_test PRIVATE ${CMAKE_DL_LIBS} m skewmag_warnings)
+add_dependencies(dlopen_host_test skewmag)
+add_test(NAME abi.dlopen COMMAND dlopen_host_test $<TARGET_SONAME_FILE:skewmag>)
+
+if(NOT SKEWMAG_SANITIZED)
+  # Install into a scratch prefix and build consumers against it.
+  add_test(NAME package.install_consumer COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
+endif()

@@ -1,5 +1,5 @@
 # Each test/fuzz/fuzz_<name>.cpp defines LLVMFuzzerTestOneInput. It becomes
-#  - always: replay_<name>, a plain executable (fuzz_replay_main.cpp) that
+#  - always: replay_<name>, a plain executable (corpus_replay_main.cpp) that
 #    feeds every file of test/fuzz/corpus/<name>/ through the target, run by
 #    ctest as a normal test;
 #  - with SKEWMAG_FUZZ (clang): fuzz_<name>, a libFuzzer binary, run briefly
@@ -10,7 +10,7 @@ foreach(src IN LISTS SKEWMAG_FUZZ_TARGETS)
   get_filename_component(stem ${src} NAME_WE)
   string(REGEX REPLACE "^fuzz_" "" name ${stem})
   set(corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
-  add_executable(replay_${name} ${src} fuzz_replay_main.cpp)
+  add_executable(replay_${name} ${src} corpus_replay_main.cpp)
   target_link_libraries(replay_${name} PRIVATE skewmag_internal skewmag_warnings)
   target_include_directories(replay_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_test(NAME fuzz_replay.${name} COMMAND replay_${name} ${corpus})
