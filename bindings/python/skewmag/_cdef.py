@@ -297,6 +297,29 @@ skewmag_sim_fault fault, uint32_t count,
 uint32_t value);
 skewmag_status skewmag_simbus_chip_stats(const skewmag_simbus *bus, uint8_t addr,
 skewmag_simchip_stats *stats);
+typedef struct skewmag_log_s skewmag_log;
+typedef struct skewmag_log_error {
+uint32_t struct_size;
+uint32_t reserved0;
+uint64_t line;
+char message[256];
+} skewmag_log_error;
+typedef struct skewmag_log_extras {
+uint32_t struct_size;
+uint32_t has_heading_ref;
+double heading_ref_deg;
+uint32_t has_gyro;
+uint32_t has_disturbance_ref;
+double gyro_rad_s[3];
+double disturbance_ref_ut;
+} skewmag_log_extras;
+skewmag_status skewmag_log_open(const char *path, skewmag_log **log,
+skewmag_log_error *error);
+void skewmag_log_close(skewmag_log *log);
+skewmag_status skewmag_log_info(const skewmag_log *log, uint32_t *sensor_count,
+uint32_t *columns);
+skewmag_status skewmag_log_read(skewmag_log *log, skewmag_sample_set *sample,
+skewmag_log_extras *extras, skewmag_log_error *error);
 typedef enum skewmag_alignment_mode {
 SKEWMAG_ALIGNMENT_NONE = 0,
 SKEWMAG_ALIGNMENT_MEAN_OF_OTHERS = 1,
@@ -477,6 +500,11 @@ CONSTANTS = {'SKEWMAG_AK8963_ADDR_MAX': 15,
  'SKEWMAG_GEOMAG_MAX_HEIGHT_KM': 1000.0,
  'SKEWMAG_GEOMAG_MESSAGE_SIZE': 192,
  'SKEWMAG_GEOMAG_MIN_HEIGHT_KM': -10.0,
+ 'SKEWMAG_LOG_ACCEL': 4,
+ 'SKEWMAG_LOG_DISTURBANCE_REF': 8,
+ 'SKEWMAG_LOG_GYRO': 2,
+ 'SKEWMAG_LOG_HEADING_REF': 1,
+ 'SKEWMAG_LOG_HOFL': 16,
  'SKEWMAG_MAX_SENSORS': 8,
  'SKEWMAG_OUT_AXIS_QUIET_X': 32,
  'SKEWMAG_OUT_AXIS_QUIET_Y': 64,

@@ -30,6 +30,11 @@ pub const SKEWMAG_AK8963_ADDR_MIN: u32 = 12;
 pub const SKEWMAG_AK8963_ADDR_MAX: u32 = 15;
 pub const SKEWMAG_AK8963_FLAG_DOR: u32 = 1;
 pub const SKEWMAG_AK8963_FLAG_HOFL: u32 = 2;
+pub const SKEWMAG_LOG_HEADING_REF: u32 = 1;
+pub const SKEWMAG_LOG_GYRO: u32 = 2;
+pub const SKEWMAG_LOG_ACCEL: u32 = 4;
+pub const SKEWMAG_LOG_DISTURBANCE_REF: u32 = 8;
+pub const SKEWMAG_LOG_HOFL: u32 = 16;
 pub const SKEWMAG_CALIBRATION_MESSAGE_SIZE: u32 = 192;
 pub const SKEWMAG_GEOMAG_ENV: &[u8; 16usize] = b"SKEWMAG_WMM_COF\0";
 pub const SKEWMAG_GEOMAG_MIN_HEIGHT_KM: f64 = -10.0;
@@ -2889,6 +2894,269 @@ extern "C" {
         bus: *const skewmag_simbus,
         addr: u8,
         stats: *mut skewmag_simchip_stats,
+    ) -> skewmag_status;
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_log_s {
+    _unused: [u8; 0],
+}
+pub type skewmag_log = skewmag_log_s;
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_log_error {
+    pub struct_size: u32,
+    pub reserved0: u32,
+    pub line: u64,
+    pub message: [::core::ffi::c_char; 256usize],
+}
+#[test]
+fn bindgen_test_layout_skewmag_log_error() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_log_error>(),
+        272usize,
+        concat!("Size of: ", stringify!(skewmag_log_error))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_log_error>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_log_error))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_error>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_error),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_reserved0() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_error>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reserved0) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_error),
+                "::",
+                stringify!(reserved0)
+            )
+        );
+    }
+    test_field_reserved0();
+    fn test_field_line() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_error>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).line) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_error),
+                "::",
+                stringify!(line)
+            )
+        );
+    }
+    test_field_line();
+    fn test_field_message() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_error>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).message) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_error),
+                "::",
+                stringify!(message)
+            )
+        );
+    }
+    test_field_message();
+}
+#[repr(C)]
+#[derive(Debug, Copy, Clone)]
+pub struct skewmag_log_extras {
+    pub struct_size: u32,
+    pub has_heading_ref: u32,
+    pub heading_ref_deg: f64,
+    pub has_gyro: u32,
+    pub has_disturbance_ref: u32,
+    pub gyro_rad_s: [f64; 3usize],
+    pub disturbance_ref_ut: f64,
+}
+#[test]
+fn bindgen_test_layout_skewmag_log_extras() {
+    assert_eq!(
+        ::core::mem::size_of::<skewmag_log_extras>(),
+        56usize,
+        concat!("Size of: ", stringify!(skewmag_log_extras))
+    );
+    assert_eq!(
+        ::core::mem::align_of::<skewmag_log_extras>(),
+        8usize,
+        concat!("Alignment of ", stringify!(skewmag_log_extras))
+    );
+    fn test_field_struct_size() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_extras>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).struct_size) as usize - ptr as usize
+            },
+            0usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_extras),
+                "::",
+                stringify!(struct_size)
+            )
+        );
+    }
+    test_field_struct_size();
+    fn test_field_has_heading_ref() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_extras>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).has_heading_ref) as usize - ptr as usize
+            },
+            4usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_extras),
+                "::",
+                stringify!(has_heading_ref)
+            )
+        );
+    }
+    test_field_has_heading_ref();
+    fn test_field_heading_ref_deg() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_extras>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).heading_ref_deg) as usize - ptr as usize
+            },
+            8usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_extras),
+                "::",
+                stringify!(heading_ref_deg)
+            )
+        );
+    }
+    test_field_heading_ref_deg();
+    fn test_field_has_gyro() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_extras>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).has_gyro) as usize - ptr as usize
+            },
+            16usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_extras),
+                "::",
+                stringify!(has_gyro)
+            )
+        );
+    }
+    test_field_has_gyro();
+    fn test_field_has_disturbance_ref() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_extras>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).has_disturbance_ref) as usize - ptr as usize
+            },
+            20usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_extras),
+                "::",
+                stringify!(has_disturbance_ref)
+            )
+        );
+    }
+    test_field_has_disturbance_ref();
+    fn test_field_gyro_rad_s() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_extras>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).gyro_rad_s) as usize - ptr as usize
+            },
+            24usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_extras),
+                "::",
+                stringify!(gyro_rad_s)
+            )
+        );
+    }
+    test_field_gyro_rad_s();
+    fn test_field_disturbance_ref_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_log_extras>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).disturbance_ref_ut) as usize - ptr as usize
+            },
+            48usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_log_extras),
+                "::",
+                stringify!(disturbance_ref_ut)
+            )
+        );
+    }
+    test_field_disturbance_ref_ut();
+}
+extern "C" {
+    pub fn skewmag_log_open(
+        path: *const ::core::ffi::c_char,
+        log: *mut *mut skewmag_log,
+        error: *mut skewmag_log_error,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_log_close(log: *mut skewmag_log);
+}
+extern "C" {
+    pub fn skewmag_log_info(
+        log: *const skewmag_log,
+        sensor_count: *mut u32,
+        columns: *mut u32,
+    ) -> skewmag_status;
+}
+extern "C" {
+    pub fn skewmag_log_read(
+        log: *mut skewmag_log,
+        sample: *mut skewmag_sample_set,
+        extras: *mut skewmag_log_extras,
+        error: *mut skewmag_log_error,
     ) -> skewmag_status;
 }
 pub const SKEWMAG_ALIGNMENT_NONE: skewmag_alignment_mode = 0;
