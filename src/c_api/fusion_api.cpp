@@ -79,7 +79,7 @@ skewmag_status read_config(const skewmag_fusion_config* config, sf::Settings* ou
   }
   if (c.joint_form == SKEWMAG_JOINT_PRINTED && c.sensor_count != 3) return SKEWMAG_ERR_UNSUPPORTED;
 
-  if (out) {
+  {
     sf::Settings s;
     s.method = c.method == SKEWMAG_METHOD_RAW      ? sf::Method::Raw
                : c.method == SKEWMAG_METHOD_KALMAN ? sf::Method::Kalman
@@ -98,7 +98,8 @@ skewmag_status read_config(const skewmag_fusion_config* config, sf::Settings* ou
     for (int k = 0; k < sf::kMaxSensors; ++k)
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) s.mounting[k][i][j] = c.mounting[k][i * 3 + j];
-    *out = s;
+    if (!sf::Fusion::supported(s)) return SKEWMAG_ERR_UNSUPPORTED;  // left out of a firmware build
+    if (out) *out = s;
   }
   return SKEWMAG_OK;
 }
@@ -317,6 +318,10 @@ skewmag_status skewmag_fusion_init(const skewmag_fusion_config* config, void* me
   SKEWMAG_CATCH_ALL
 }
 
+// Heap-free builds (SKEWMAG_NO_HEAP: the Cortex-M4F firmware, whose newlib
+// has no std::aligned_alloc) leave create/destroy out; skewmag_fusion_init
+// into caller memory is the API there.
+#ifndef SKEWMAG_NO_HEAP
 skewmag_status skewmag_fusion_create(const skewmag_fusion_config* config, skewmag_fusion** fusion) {
   SKEWMAG_TRY {
     if (!fusion) return SKEWMAG_ERR_NULL;
@@ -343,6 +348,7 @@ void skewmag_fusion_destroy(skewmag_fusion* fusion) {
   fusion->magic = 0;
   std::free(fusion);
 }
+#endif  // SKEWMAG_NO_HEAP
 
 skewmag_status skewmag_fusion_reset(skewmag_fusion* fusion) {
   SKEWMAG_TRY {

@@ -1,6 +1,7 @@
 #include "fusion/fusion.hpp"
 
 #include <new>
+#include <type_traits>
 
 #include "fusion/engine.hpp"
 
@@ -42,16 +43,39 @@ constexpr EngineOps make_ops() {
   };
 }
 
+// A firmware image compiles only the engine it runs (each Engine<S, N> is a
+// few KiB of flash; double is soft-float on a Cortex-M4F):
+// SKEWMAG_ENGINE_FLOAT_ONLY and SKEWMAG_ENGINE_SENSORS=n leave the others out,
+// and the C API refuses their configurations with ERR_UNSUPPORTED.
+template <typename S, int N>
+constexpr bool engine_built() {
+#ifdef SKEWMAG_ENGINE_FLOAT_ONLY
+  if (!std::is_same<S, float>::value) return false;
+#endif
+#ifdef SKEWMAG_ENGINE_SENSORS
+  if (N != SKEWMAG_ENGINE_SENSORS) return false;
+#endif
+  return true;
+}
+
+template <typename S, int N>
+constexpr EngineOps ops_if_built() {
+  if constexpr (engine_built<S, N>()) return make_ops<S, N>();
+  else return EngineOps{};
+}
+
 template <typename S>
 constexpr EngineOps kOps[kMaxSensors + 1] = {
-    {}, {}, make_ops<S, 2>(), make_ops<S, 3>(), make_ops<S, 4>(),
-    make_ops<S, 5>(), make_ops<S, 6>(), make_ops<S, 7>(), make_ops<S, 8>()};
+    {}, {}, ops_if_built<S, 2>(), ops_if_built<S, 3>(), ops_if_built<S, 4>(),
+    ops_if_built<S, 5>(), ops_if_built<S, 6>(), ops_if_built<S, 7>(), ops_if_built<S, 8>()};
 
 const EngineOps* ops_for(const Settings& s) {
   return s.use_float ? &kOps<float>[s.sensors] : &kOps<double>[s.sensors];
 }
 
 }  // namespace
+
+bool Fusion::supported(const Settings& s) { return ops_for(s)->size != 0; }
 
 EngineLayout Fusion::layout(const Settings& s) {
   const EngineOps* ops = ops_for(s);

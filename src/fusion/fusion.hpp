@@ -19,7 +19,10 @@ struct EngineLayout {
 
 class Fusion {
  public:
-  // Storage the engine for these (valid) settings needs.
+  // Whether this build has the engine for these (valid) settings: always,
+  // unless a firmware build left it out (see fusion.cpp).
+  static bool supported(const Settings& s);
+  // Storage the engine for these (valid, supported) settings needs.
   static EngineLayout layout(const Settings& s);
 
   // Builds the engine in engine_memory (engine_size bytes, engine_align

@@ -1,0 +1,63 @@
+# cmake -DELF=... -DNM=... -DSIZE=... -DFLASH_BUDGET=bytes [-DOBJECTS=list] -P firmware_check.cmake
+# Prints the image's .text/.data/.bss, fails when flash (.text + .data) is over
+# budget or when the image contains an allocator, exceptions or iostreams.
+foreach(v ELF NM SIZE FLASH_BUDGET)
+  if(NOT DEFINED ${v})
+    message(FATAL_ERROR "firmware_check.cmake: ${v} not set")
+  endif()
+endforeach()
+
+execute_process(COMMAND ${SIZE} -B ${ELF} OUTPUT_VARIABLE out RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "${SIZE} ${ELF} failed")
+endif()
+string(REGEX MATCH "\n[ \t]*([0-9]+)[ \t]+([0-9]+)[ \t]+([0-9]+)" _ "${out}")
+set(text ${CMAKE_MATCH_1})
+set(data ${CMAKE_MATCH_2})
+set(bss ${CMAKE_MATCH_3})
+math(EXPR flash "${text} + ${data}")
+math(EXPR ram "${data} + ${bss}")
+message(STATUS "firmware ${ELF}:\n  .text ${text}  .data ${data}  .bss ${bss}  (flash ${flash} of ${FLASH_BUDGET} budget, static RAM ${ram})")
+
+# What the engine and the driver bring, object by object (before the
+# linker's garbage collection: an upper bound on their share of .text).
+if(OBJECTS)
+  string(REPLACE "|" ";" OBJECTS "${OBJECTS}")
+  execute_process(COMMAND ${SIZE} -B ${OBJECTS} OUTPUT_VARIABLE objs)
+  string(REGEX REPLACE "[^ \t\n]*/" "" objs "${objs}")
+  message(STATUS "objects (before --gc-sections):\n${objs}")
+endif()
+
+execute_process(COMMAND ${NM} -S --size-sort ${ELF} OUTPUT_VARIABLE syms RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "${NM} ${ELF} failed")
+endif()
+# The largest functions and objects in the image.
+string(REGEX MATCHALL "[0-9a-f]+ [0-9a-f]+ [TtWwRrDdBb] [^\n]+" all_syms "${syms}")
+list(LENGTH all_syms n_syms)
+if(n_syms GREATER 12)
+  math(EXPR first "${n_syms} - 12")
+  list(SUBLIST all_syms ${first} 12 top)
+  list(REVERSE top)
+  string(REPLACE ";" "\n  " top "${top}")
+  message(STATUS "largest symbols (address size type name):\n  ${top}")
+endif()
+string(REGEX MATCH "[0-9a-f]+ ([0-9a-f]+) [bB] [^\n]*fusion_arena[^\n]*" _ "${syms}")
+if(CMAKE_MATCH_1)
+  math(EXPR arena "0x${CMAKE_MATCH_1}")
+  math(EXPR rest "${ram} - ${arena}")
+  message(STATUS "  RAM: fusion arena ${arena} + ${rest} other static bytes (+ the stack)")
+endif()
+
+# Any of these in the image means a heap, exceptions or iostreams got in.
+set(forbidden "malloc|free|calloc|realloc|_malloc_r|_free_r|_calloc_r|_realloc_r|aligned_alloc|memalign|_memalign_r|posix_memalign|_sbrk|_sbrk_r|_Znwj|_Znaj|_ZdlPv|_ZdaPv|_ZnwjSt11align_val_t|__cxa_allocate_exception|__cxa_throw|__cxa_begin_catch|_ZNSt8ios_base4InitC1Ev|_ZSt4cout")
+string(REGEX MATCHALL "[ \t][TtWwDdBbRr] (${forbidden})\n" bad "${syms}\n")
+if(bad)
+  string(REGEX REPLACE "[ \t][A-Za-z] ([^\n]+)\n" "\\1" bad "${bad}")
+  list(JOIN bad ", " bad)
+  message(FATAL_ERROR "firmware image contains forbidden symbols: ${bad}")
+endif()
+message(STATUS "  no malloc/free/_sbrk/new/delete/exceptions/iostreams in the image")
+if(flash GREATER FLASH_BUDGET)
+  message(FATAL_ERROR "firmware flash ${flash} bytes exceeds the budget of ${FLASH_BUDGET}")
+endif()
