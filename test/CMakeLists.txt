@@ -13,8 +13,12 @@ foreach(src IN LISTS SKEWMAG_TEST_SOURCES)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE skewmag_internal GTest::gtest GTest::gtest_main skewmag_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set(label core)
+  if(name STREQUAL "threads_test")
+    set(label threads)  # the tsan preset builds and runs only this label
+  endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
-    PROPERTIES ENVIRONMENT "SKEWMAG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    PROPERTIES ENVIRONMENT "SKEWMAG_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS ${label})
 endforeach()
 if(TARGET threads_test)
   find_package(Threads REQUIRED)

@@ -4,6 +4,7 @@
 #    ctest as a normal test;
 #  - with SKEWMAG_FUZZ (clang): fuzz_<name>, a libFuzzer binary, run briefly
 #    by ctest (label "fuzz") on a copy of the corpus.
+add_custom_target(fuzzers)  # every libFuzzer binary (the fuzz preset builds this)
 file(GLOB SKEWMAG_FUZZ_TARGETS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 set(SKEWMAG_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer target runs under ctest")
 foreach(src IN LISTS SKEWMAG_FUZZ_TARGETS)
@@ -16,6 +17,7 @@ foreach(src IN LISTS SKEWMAG_FUZZ_TARGETS)
   add_test(NAME fuzz_replay.${name} COMMAND replay_${name} ${corpus})
   if(SKEWMAG_FUZZ)
     add_executable(fuzz_${name} ${src})
+    add_dependencies(fuzzers fuzz_${name})
     target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_libraries(fuzz_${name} PRIVATE skewmag_internal)
