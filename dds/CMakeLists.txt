@@ -35,5 +35,8 @@ install(FILES ${SKEWMAG_DDS_CONFIG} DESTINATION ${CMAKE_INSTALL_DATADIR}/skewmag
 install(FILES idl/ros_msgs.idl idl/skewmag_msgs.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/skewmag/idl)
 
 if(SKEWMAG_BUILD_TESTS)
+  # The root adds this folder before its own enable_testing(); enabling it
+  # here gives dds/ the CTestTestfile the root's subdirs("dds") expects.
+  enable_testing()
   add_subdirectory(test)
 endif()

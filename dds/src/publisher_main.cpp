@@ -301,10 +301,15 @@ int run(int argc, char** argv) {
   const double elapsed = static_cast<double>(sd::monotonic_ns() - start_ns) * 1e-9;
   std::fflush(stdout);
 
-  // Give reliable readers the chance to acknowledge the tail.
-  if (qos.reliable && linger > 0)
-    for (const Writer* w : {&mag, &heading, &diag})
-      if (w->enabled()) dds_wait_for_acks(w->writer, DDS_SECS(static_cast<std::int64_t>(std::ceil(linger))));
+  // Give reliable readers the chance to acknowledge the tail (one bound for
+  // all writers: a reader that died unannounced never acknowledges).
+  if (qos.reliable && linger > 0) {
+    const std::int64_t deadline = sd::monotonic_ns() + static_cast<std::int64_t>(linger * 1e9);
+    for (const Writer* w : {&mag, &heading, &diag}) {
+      const std::int64_t left = deadline - sd::monotonic_ns();
+      if (w->enabled() && left > 0) dds_wait_for_acks(w->writer, left);
+    }
+  }
   const uint32_t readers = diag.enabled() ? matched(diag) : (mag.enabled() ? matched(mag) : 0);
   const unsigned long long errors = mag.errors + heading.errors + diag.errors;
   std::fprintf(stderr,

@@ -38,7 +38,7 @@ void usage(std::FILE* to) {
                "sample (meaningful when publisher and subscriber share the host).\n\n"
                "  --csv PREFIX          record PREFIX.mag.csv, PREFIX.heading.csv, PREFIX.diag.csv\n"
                "  --print               print one line per diagnostics sample\n"
-               "  --count N             stop after N diagnostics samples\n"
+               "  --count N             stop once every topic has delivered N samples\n"
                "  --duration S          stop after S seconds\n"
                "  --idle-timeout S      stop S seconds after the last sample (once one arrived)\n"
                "  --domain N            DDS domain (default 0)\n"
@@ -194,7 +194,12 @@ int run(int argc, char** argv) {
     const std::int64_t now = sd::monotonic_ns();
     if (duration > 0 && static_cast<double>(now - start_ns) * 1e-9 >= duration) break;
     if (idle_timeout > 0 && last_rx_ns && static_cast<double>(now - last_rx_ns) * 1e-9 >= idle_timeout) break;
-    if (count > 0 && diag.received >= static_cast<unsigned long long>(count)) break;
+    if (count > 0) {
+      bool all = true;
+      for (const Reader* r : {&mag, &heading, &diag})
+        if (r->enabled() && r->received < static_cast<unsigned long long>(count)) all = false;
+      if (all) break;
+    }
     dds_waitset_wait(ws, nullptr, 0, DDS_MSECS(50));
     for (Reader* r : {&mag, &heading, &diag}) {
       if (!r->enabled()) continue;

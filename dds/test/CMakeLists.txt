@@ -10,13 +10,17 @@ target_link_libraries(dds_mapping_test PRIVATE skewmag_dds_support GTest::gtest 
 add_executable(dds_expected dds_expected.cpp)
 target_link_libraries(dds_expected PRIVATE skewmag_dds_support skewmag_warnings)
 
-# The ROS 2 side: types from IDL laid out as rosidl_generator_dds_idl writes it.
+# The ROS 2 side: types from IDL laid out as rosidl_generator_dds_idl writes it,
+# and, like rmw_cyclonedds, without XTypes type information (matching by type
+# name only; with type information on both sides Cyclone would also compare
+# member names, which rosidl's DDS IDL suffixes with '_').
 set(_rosidl ${CMAKE_CURRENT_SOURCE_DIR}/../idl/rosidl)
 idlc_generate(TARGET dds_rosidl_types
   FILES ${_rosidl}/builtin_interfaces/msg/dds_/Time_.idl ${_rosidl}/std_msgs/msg/dds_/Header_.idl
         ${_rosidl}/geometry_msgs/msg/dds_/Vector3_.idl ${_rosidl}/sensor_msgs/msg/dds_/MagneticField_.idl
   BASE_DIR ${_rosidl} INCLUDES ${_rosidl}
-  WARNINGS no-implicit-extensibility)
+  WARNINGS no-implicit-extensibility
+  NO_TYPE_INFO)
 add_executable(dds_ros_reader dds_ros_reader.c)
 target_link_libraries(dds_ros_reader PRIVATE dds_rosidl_types CycloneDDS::ddsc)
 

@@ -82,6 +82,7 @@ int main(int argc, char **argv) {
     fprintf(stderr, "dds_ros_reader: CYCLONEDDS_URI must name the loopback configuration\n");
     return 2;
   }
+  setvbuf(stdout, NULL, _IOLBF, 0);
   FILE *csv = fopen(argv[3], "w");
   if (!csv) return 1;
 

@@ -208,9 +208,10 @@ def case_restart(c):
     check(c.wait(b, 20) == 0, "restarted subscriber exits 0")
     ps = pub_summary(c.text("pub"))
     ss = summary(c.text("sub_b", "out"), "skewmag-dds-sub")
-    print(f"publisher ran {took:.2f} s for 6 s of data; restarted subscriber got {ss['first_seq']:.0f}..{ss['last_seq']:.0f}")
+    print(f"publisher process ran {took:.2f} s; restarted subscriber got {ss['first_seq']:.0f}..{ss['last_seq']:.0f}")
     check(ps["sent"] == 600 and ps["errors"] == 0, "publisher sent all 600 samples without a write error")
-    check(took < 6.0 + 2.0 + 1.5, "the killed reader did not stall the publisher")
+    check(ps["elapsed"] < 6.0 + 0.5, f"the killed reader did not slow the publisher down "
+          f"(6 s of data published in {ps['elapsed']:.2f} s; the rest is --linger for acks it never sends)")
     ra = compare(log, c.path("got_a"), ["diag"], "contiguous")
     check(ra["diag"][0] == 0, "the killed subscriber's rows were correct from sample 0 until it died")
     check(ss["last_seq"] == 599 and ss["gaps"] == 0 and ss["out_of_order"] == 0,
@@ -228,23 +229,28 @@ def rss_kib(pid):
 
 def case_no_subscriber(c):
     p = c.start("pub", c.pub("--sim", "--fast"))
-    time.sleep(1.0)
-    check(p.poll() is None, "publisher runs with no subscriber")
-    samples = []
-    for _ in range(8):
-        samples.append(rss_kib(p.pid))
-        time.sleep(0.5)
-    check(p.poll() is None, "publisher still runs after 5 s")
+    rss = []  # (seconds since start, KiB), every 0.25 s for 8 s
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 8.0:
+        time.sleep(0.25)
+        if p.poll() is not None:
+            raise Failure("the publisher exited while it had no subscriber")
+        rss.append((time.monotonic() - t0, rss_kib(p.pid)))
+    check(True, "the publisher ran 8 s with no subscriber")
     p.send_signal(signal.SIGTERM)
     check(c.wait(p, 10) == 0, "SIGTERM: clean shutdown, exit 0")
     ps = pub_summary(c.text("pub"))
-    growth = samples[-1] - samples[0]
-    print(f"RSS over 3.5 s of publishing: {samples} KiB; growth {growth} KiB; "
-          f"{ps['sent']:.0f} samples ({ps['rate']:.0f}/s)")
     check("stopped by signal" in c.text("pub"), "summary line says it was stopped by the signal")
-    check(ps["sent"] > 20000 and ps["errors"] == 0, "it kept publishing (no write error)")
-    # 1 byte per sample leaked would be > 60 KiB here.
-    check(growth <= 64, f"memory does not grow ({growth} KiB over {samples[0]} KiB)")
+    check(ps["sent"] > 100000 and ps["errors"] == 0, f"it kept publishing ({ps['sent']:.0f} samples, no write error)")
+    # Cyclone and malloc warm up in the first seconds and have transient
+    # peaks; a leak raises the floor. Compare the floor of 2-3 s with that of
+    # 6-8 s: about 3.5 s x the rate apart (> 150,000 samples, so 512 KiB
+    # catches anything from ~3 bytes per sample up).
+    early = min(k for t, k in rss if 2.0 <= t < 3.0)
+    late = min(k for t, k in rss if t >= 6.0)
+    print(f"RSS KiB: {[k for _, k in rss]}")
+    print(f"RSS floor 2-3 s {early} KiB, 6-8 s {late} KiB; {ps['sent']:.0f} samples at {ps['rate']:.0f}/s")
+    check(late - early <= 512, f"memory does not grow ({late - early:+d} KiB between the two floors)")
 
 
 def case_ros_types(c):
