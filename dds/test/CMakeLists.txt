@@ -28,7 +28,8 @@ set(_env "CYCLONEDDS_URI=file://${SKEWMAG_DDS_CONFIG}")
 set(_suite sh ${CMAKE_CURRENT_SOURCE_DIR}/netns.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_suite.py
   --pub $<TARGET_FILE:skewmag_dds_pub> --sub $<TARGET_FILE:skewmag_dds_sub>
   --expected $<TARGET_FILE:dds_expected> --ros-reader $<TARGET_FILE:dds_ros_reader>
-  --skewmag $<TARGET_FILE:skewmag_cli> --work ${CMAKE_CURRENT_BINARY_DIR}/work)
+  --skewmag $<TARGET_FILE:skewmag_cli> --work ${CMAKE_CURRENT_BINARY_DIR}/work
+  $<$<BOOL:${SKEWMAG_SANITIZED}>:--sanitized>)
 
 add_test(NAME dds.mapping COMMAND dds_mapping_test)
 set_tests_properties(dds.mapping PROPERTIES LABELS dds TIMEOUT 30)

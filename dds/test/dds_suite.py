@@ -250,7 +250,10 @@ def case_no_subscriber(c):
     late = min(k for t, k in rss if t >= 6.0)
     print(f"RSS KiB: {[k for _, k in rss]}")
     print(f"RSS floor 2-3 s {early} KiB, 6-8 s {late} KiB; {ps['sent']:.0f} samples at {ps['rate']:.0f}/s")
-    check(late - early <= 512, f"memory does not grow ({late - early:+d} KiB between the two floors)")
+    if c.a.sanitized:
+        print(f"sanitizer build: RSS growth {late - early:+d} KiB not judged (the allocator quarantines frees)")
+    else:
+        check(late - early <= 512, f"memory does not grow ({late - early:+d} KiB between the two floors)")
 
 
 def case_ros_types(c):
@@ -269,7 +272,8 @@ def case_bench(c):
     # (1) the live rate: simulated platform at 100 Hz
     s = c.start("sub100", c.sub("--idle-timeout", "1", "--duration", "15", "--mag-topic", "none",
                                 "--heading-topic", "none"))
-    p = c.start("pub100", c.pub("--sim", "--duration", "5", "--wait-subscribers", "1"))
+    p = c.start("pub100", c.pub("--sim", "--duration", "5", "--wait-subscribers", "1", "--mag-topic", "none",
+                                "--heading-topic", "none"))
     check(c.wait(p, 15) == 0 and c.wait(s, 15) == 0, "100 Hz run finished")
     a = summary(c.text("sub100", "out"), "skewmag-dds-sub")
     # (2) flat out: the simulated platform as fast as it goes, 20,000 samples, keep-all
@@ -321,6 +325,7 @@ def main():
     for opt in ("--pub", "--sub", "--expected", "--ros-reader", "--skewmag", "--work"):
         ap.add_argument(opt, required=True)
     ap.add_argument("--domain", type=int, default=0)
+    ap.add_argument("--sanitized", action="store_true", help="ASan/TSan build: do not judge RSS")
     ap.add_argument("case", choices=sorted(CASES))
     a = ap.parse_args()
     if not os.environ.get("CYCLONEDDS_URI", "").endswith("cyclonedds-loopback.xml"):
