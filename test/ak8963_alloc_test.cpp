@@ -1,0 +1,185 @@
+// The driver and the acquisition never allocate once their handles exist:
+// every malloc-family call and operator new of this process is counted
+// while they run (bring-up, reads, faults with re-initialisation, self-test,
+// acquisition steps fused into a fusion in caller memory). Under a sanitizer
+// the sanitizer owns malloc, so only operator new is counted there.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+#include <vector>
+
+#include "skewmag/skewmag.h"
+
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define DRIVER_ALLOC_SANITIZED 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define DRIVER_ALLOC_SANITIZED 1
+#endif
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_count{0};
+void note() {
+  if (g_counting.load(std::memory_order_relaxed)) g_count.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+#if !defined(DRIVER_ALLOC_SANITIZED) && defined(__GLIBC__)
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+void* malloc(size_t n) {
+  note();
+  return __libc_malloc(n);
+}
+void* calloc(size_t n, size_t s) {
+  note();
+  return __libc_calloc(n, s);
+}
+void* realloc(void* p, size_t n) {
+  note();
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(size_t a, size_t n) {
+  note();
+  return __libc_memalign(a, n);
+}
+}
+#endif
+
+// The replacement operators pair new with free on purpose.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+void* operator new(std::size_t n) {
+  note();
+  void* p = std::malloc(n ? n : 1);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  note();
+  return std::malloc(n ? n : 1);
+}
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
+  note();
+  return std::malloc(n ? n : 1);
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+struct Field {
+  static void fn(void*, double t, double out[3]) {
+    out[0] = 20.0 + t;
+    out[1] = -5.0;
+    out[2] = 40.0;
+  }
+};
+
+struct Counting {
+  Counting() {
+    g_count = 0;
+    g_counting = true;
+  }
+  ~Counting() { g_counting = false; }
+};
+
+TEST(DriverAlloc, NoAllocationAfterTheHandlesExist) {
+  skewmag_simbus* bus = nullptr;
+  ASSERT_EQ(skewmag_simbus_create(&bus), SKEWMAG_OK);
+  const std::uint8_t addr[3] = {0x0C, 0x0D, 0x0E};
+  for (std::uint8_t a : addr) ASSERT_EQ(skewmag_simbus_add_chip(bus, a, Field::fn, nullptr, nullptr), SKEWMAG_OK);
+  skewmag_transport t;
+  t.struct_size = sizeof t;
+  ASSERT_EQ(skewmag_simbus_transport(bus, &t), SKEWMAG_OK);
+
+  // Everything in caller memory.
+  size_t dsize = 0, dalign = 0, asize = 0, aalign = 0, fsize = 0, falign = 0;
+  ASSERT_EQ(skewmag_ak8963_size(&dsize, &dalign), SKEWMAG_OK);
+  ASSERT_EQ(skewmag_acquisition_size(&asize, &aalign), SKEWMAG_OK);
+  skewmag_fusion_config fc;
+  skewmag_fusion_config_default(&fc);
+  ASSERT_EQ(skewmag_fusion_size(&fc, &fsize, &falign), SKEWMAG_OK);
+  const size_t align = 64;
+  ASSERT_LE(dalign, align);
+  ASSERT_LE(aalign, align);
+  ASSERT_LE(falign, align);
+  std::vector<unsigned char> mem(3 * (dsize + align) + asize + fsize + 3 * align);
+  unsigned char* p = mem.data();
+  auto take = [&](size_t n) {
+    while (reinterpret_cast<std::uintptr_t>(p) % align) ++p;
+    unsigned char* q = p;
+    p += n;
+    return q;
+  };
+  skewmag_ak8963_config dc;
+  skewmag_ak8963_config_default(&dc);
+  skewmag_ak8963* dev[3] = {};
+  for (int k = 0; k < 3; ++k) ASSERT_EQ(skewmag_ak8963_init(&dc, &t, addr[k], take(dsize), dsize, &dev[k]), SKEWMAG_OK);
+  skewmag_acquisition_config ac;
+  skewmag_acquisition_config_default(&ac);
+  skewmag_acquisition* acq = nullptr;
+  ASSERT_EQ(skewmag_acquisition_init(&ac, dev, take(asize), asize, &acq), SKEWMAG_OK);
+  skewmag_fusion* fusion = nullptr;
+  ASSERT_EQ(skewmag_fusion_init(&fc, take(fsize), fsize, &fusion), SKEWMAG_OK);
+
+  long allocations = 0;
+  skewmag_status st[8] = {};
+  {
+    Counting c;
+    st[0] = skewmag_acquisition_start(acq);
+    skewmag_sample_set s;
+    s.struct_size = sizeof s;
+    skewmag_output out;
+    out.struct_size = sizeof out;
+    for (int i = 0; i < 300; ++i) {
+      if (i == 100) skewmag_simbus_inject_fault(bus, 0x0D, SKEWMAG_SIM_FAULT_SELF_RESET, 0, 500);
+      if (i == 150) skewmag_simbus_inject_fault(bus, 0x0E, SKEWMAG_SIM_FAULT_NACK, 30, 0);
+      if (i == 200) skewmag_simbus_inject_fault(bus, 0x0C, SKEWMAG_SIM_FAULT_OVERFLOW, 2, 0);
+      const skewmag_status r = skewmag_acquisition_step(acq, &s, fusion, &out);
+      if (r != SKEWMAG_OK) st[1] = r;
+    }
+    skewmag_ak8963_self_test test;
+    test.struct_size = sizeof test;
+    st[2] = skewmag_ak8963_self_test_run(dev[0], &test);
+    skewmag_ak8963_sample smp;
+    smp.struct_size = sizeof smp;
+    st[3] = skewmag_ak8963_read(dev[1], 0, &smp);
+    st[4] = skewmag_ak8963_set_mode(dev[2], SKEWMAG_AK8963_MODE_SINGLE);
+    st[5] = skewmag_ak8963_read(dev[2], 0, &smp);
+    allocations = g_count.load();
+  }
+  EXPECT_EQ(allocations, 0);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(st[i], SKEWMAG_OK) << i;
+  skewmag_simbus_destroy(bus);
+}
+
+}  // namespace
+
+namespace {
+
+// The counter itself works (so the test above can fail).
+TEST(DriverAlloc, CounterSeesAnAllocation) {
+  long n = 0;
+  {
+    Counting c;
+    int* volatile p = new int(7);
+    delete p;
+    n = g_count.load();
+  }
+  EXPECT_GT(n, 0);
+}
+
+}  // namespace
