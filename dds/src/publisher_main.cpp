@@ -58,6 +58,7 @@ void usage(std::FILE* to) {
                "  --stamp now|recorded  replay stamps: now + (t - t0) (default) or t itself\n"
                "  --wait-subscribers N  before the first sample, wait until every topic has N readers\n"
                "  --wait-timeout S      bound on that wait (default 10)\n"
+               "  --wait-settle-ms MS   then wait this long for the readers' side of the match (default 500)\n"
                "  --linger S            at the end, wait up to S s for reliable readers' acks (default 2)\n"
                "  --print-every N       print one line per N samples (default 0: only the summary)\n"
                "writer QoS (defaults match ROS 2's sensor-data and default profiles):\n%s",
@@ -136,7 +137,7 @@ int run(int argc, char** argv) {
   sd::SourceOptions so;
   sd::QosOptions qos;
   std::string dds_config;
-  long domain = 0, wait_subscribers = 0, print_every = 0, count = 0;
+  long domain = 0, wait_subscribers = 0, print_every = 0, count = 0, wait_settle_ms = 500;
   double duration = 0.0, wait_timeout = 10.0, linger = 2.0;
   Writer mag{"rt/imu/mag"}, heading{"rt/imu/data"}, diag{"rt/skewmag/diagnostics"};
   int sources = 0;
@@ -195,6 +196,7 @@ int run(int argc, char** argv) {
       else ok = false;
     } else if (!std::strcmp(a, "--wait-subscribers")) ok = parse_long(v, 0, 1000, &wait_subscribers);
     else if (!std::strcmp(a, "--wait-timeout")) ok = parse_double(v, 0.0, 3600.0, &wait_timeout);
+    else if (!std::strcmp(a, "--wait-settle-ms")) ok = parse_long(v, 0, 60000, &wait_settle_ms);
     else if (!std::strcmp(a, "--linger")) ok = parse_double(v, 0.0, 3600.0, &linger);
     else if (!std::strcmp(a, "--print-every")) ok = parse_long(v, 0, 0x7FFFFFFF, &print_every);
     else {
@@ -271,6 +273,10 @@ int run(int argc, char** argv) {
       dds_delete(pp);
       return 1;
     }
+    // The writer's side of a match comes first; a volatile reader whose side
+    // completes later starts at the writer's then-current sample, so give
+    // the readers' side time before the first sample.
+    if (!g_stop) dds_sleepfor(DDS_MSECS(wait_settle_ms));
   }
 
   sd::MessageBuilder builder(source->builder_config());

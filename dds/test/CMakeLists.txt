@@ -17,7 +17,8 @@ target_link_libraries(dds_expected PRIVATE skewmag_dds_support skewmag_warnings)
 set(_rosidl ${CMAKE_CURRENT_SOURCE_DIR}/../idl/rosidl)
 idlc_generate(TARGET dds_rosidl_types
   FILES ${_rosidl}/builtin_interfaces/msg/dds_/Time_.idl ${_rosidl}/std_msgs/msg/dds_/Header_.idl
-        ${_rosidl}/geometry_msgs/msg/dds_/Vector3_.idl ${_rosidl}/sensor_msgs/msg/dds_/MagneticField_.idl
+        ${_rosidl}/geometry_msgs/msg/dds_/Vector3_.idl ${_rosidl}/geometry_msgs/msg/dds_/Quaternion_.idl
+        ${_rosidl}/sensor_msgs/msg/dds_/MagneticField_.idl ${_rosidl}/sensor_msgs/msg/dds_/Imu_.idl
   BASE_DIR ${_rosidl} INCLUDES ${_rosidl}
   WARNINGS no-implicit-extensibility
   NO_TYPE_INFO)
@@ -28,8 +29,10 @@ set(_env "CYCLONEDDS_URI=file://${SKEWMAG_DDS_CONFIG}")
 set(_suite sh ${CMAKE_CURRENT_SOURCE_DIR}/netns.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_suite.py
   --pub $<TARGET_FILE:skewmag_dds_pub> --sub $<TARGET_FILE:skewmag_dds_sub>
   --expected $<TARGET_FILE:dds_expected> --ros-reader $<TARGET_FILE:dds_ros_reader>
-  --skewmag $<TARGET_FILE:skewmag_cli> --work ${CMAKE_CURRENT_BINARY_DIR}/work
-  $<$<BOOL:${SKEWMAG_SANITIZED}>:--sanitized>)
+  --skewmag $<TARGET_FILE:skewmag_cli> --work ${CMAKE_CURRENT_BINARY_DIR}/work)
+if(SKEWMAG_SANITIZED)  # the cache option test/ declares; set by the sanitizer presets
+  list(APPEND _suite --sanitized)
+endif()
 
 add_test(NAME dds.mapping COMMAND dds_mapping_test)
 set_tests_properties(dds.mapping PROPERTIES LABELS dds TIMEOUT 30)

@@ -258,14 +258,14 @@ def case_no_subscriber(c):
 
 def case_ros_types(c):
     log = c.make_log("log3s.csv", 3)
-    r = c.start("ros", [c.a.ros_reader, "rt/imu/mag", "300", c.path("ros.mag.csv"), "20", str(c.a.domain)])
-    p = c.start("pub", c.pub("--replay", log, "--stamp", "recorded", "--heading-topic", "none",
-                             "--diag-topic", "none", "--wait-subscribers", "2"))
+    r = c.start("ros", [c.a.ros_reader, "300", c.path("ros"), "20", str(c.a.domain)])
+    p = c.start("pub", c.pub("--replay", log, "--stamp", "recorded", "--diag-topic", "none",
+                             "--wait-subscribers", "2"))
     check(c.wait(p, 20) == 0, "publisher exits 0")
     rc = c.wait(r, 25)
     print(c.text("ros", "out"), end="")
     check(rc == 0, "the rosidl-typed reader's checks pass")
-    compare(log, c.path("ros"), ["mag"], "all")
+    compare(log, c.path("ros"), ["mag", "heading"], "all")
 
 
 def case_bench(c):
