@@ -434,13 +434,14 @@ skewmag_status skewmag_calibration_fit_save(const skewmag_calibration_fit* fit, 
       set.sensor[k].hard_iron_ut = r.fit.hard_iron_ut;
       set.sensor[k].soft_iron = r.fit.soft_iron;
       set.sensor[k].misalignment = r.misalignment;
-      char line[320];
+      char line[256];
       std::snprintf(line, sizeof line,
-                    "%s\nresidual_rms_ut %.4g, coverage %.3f, condition %.3g, field_ut %.4g, "
-                    "alignment %s, correction %.4f deg",
-                    r.fit.message, r.fit.residual_rms_ut, r.fit.coverage, r.fit.condition,
-                    r.fit.field_ut, r.aligned ? "estimated" : "not estimated", r.correction_deg);
-      comments[k] = line;
+                    "residual_rms_ut %.4g, coverage %.3g, condition %.3g, field_ut %.4g, "
+                    "predicted offset error %.3g uT, soft iron %.3g, alignment %s, correction %.4g deg",
+                    r.fit.residual_rms_ut, r.fit.coverage, r.fit.condition, r.fit.field_ut,
+                    r.fit.hard_iron_std_ut, r.fit.soft_iron_rel_std,
+                    r.aligned ? "estimated" : "not estimated", r.correction_deg);
+      comments[k] = std::string(r.fit.message) + "\n" + line;
     }
     std::string error;
     if (!sc::save_calibration_file(path, set, comments, &error)) {
