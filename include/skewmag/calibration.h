@@ -29,9 +29,10 @@
  *
  * Refusals (SKEWMAG_ERR_NOT_DETERMINED, with a message saying what is missing)
  *   fewer than min_samples samples; a static log (the direction hardly
- *   changed); a poorly determined fit (the orientations cover too little of
- *   the sphere: predicted offset error above 2 % of F or soft-iron error
- *   above 1 %); data not on an ellipsoid, or with axes differing by more than a
+ *   changed); orientations covering too little of the sphere (coverage,
+ *   below, under 0.30: tilts within about ±50° only bias the algebraic fit
+ *   beyond its aims); a poorly determined fit (predicted offset error above
+ *   2 % of F or soft-iron error above 1 %); data not on an ellipsoid, or with axes differing by more than a
  *   factor 2; a residual RMS above max_residual_rms_ut (a disturbed log);
  *   planar data when allow_planar is 0, or planar data covering less than
  *   about half a circle; an alignment whose field took one direction only.
@@ -41,19 +42,26 @@
  *   the in-plane spread and allow_planar is 1, the fit falls back to a 2-D
  *   conic in that plane: kind = SKEWMAG_FIT_PLANAR, plane_normal = the
  *   rotation axis (sensor frame). The in-plane offset and the in-plane 2×2
- *   soft iron (area-preserving, det = 1) are estimated; along the axis the
- *   offset is not observable and is left 0, and W is identity there.
- *   field_ut then reports the in-plane radius. Planar sensors are not
- *   aligned (misalignment identity).
+ *   soft iron (area-preserving, det = 1) are estimated; W is identity along
+ *   the axis, where the offset cannot be told from the field's own axial
+ *   component: the whole mean axial reading is taken as offset, so the
+ *   calibrated field lies in the plane (right for the heading of a level
+ *   platform; no vertical component for tilt compensation). field_ut then
+ *   reports the in-plane radius. With alignment requested, the misalignment
+ *   tilts the axis onto the platform's z through the nominal mounting (when
+ *   within 20°); the rotation about the vertical, a constant heading offset,
+ *   stays unknown.
  *
  * Memory: the fit object has a fixed size whatever the sensor count; it
  * lives in caller memory (size + init) or is created with one malloc. Adding
  * samples and solving never allocate. The file functions allocate (tooling).
  */
+/* The umbrella header first: it includes this one after the core types and
+ * before the function table, which uses the types declared here. */
+#include "skewmag/skewmag.h"
+
 #ifndef SKEWMAG_CALIBRATION_H
 #define SKEWMAG_CALIBRATION_H
-
-#include "skewmag/skewmag.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -110,12 +118,15 @@ typedef struct skewmag_calibration_fit_result {
   /* RMS over the samples of (|W(m-b)|² - F²)/(2F), µT: to first order the
    * radial residual |W(m-b)| - F. Exact from the scatter, no second pass. */
   double residual_rms_ut;
-  /* How evenly the calibrated unit directions cover the sphere: 3·λ_min of
-   * their covariance, in [0, 1] (1 = evenly, e.g. 0.25 for a hemisphere, 0
-   * for one direction); for PLANAR 2·λ_min of the in-plane covariance
-   * (1 = a full circle). */
+  /* How evenly the samples cover the sphere: 3·λ_min/trace of the raw
+   * samples' covariance (centred, so it needs neither b nor W and a wrong
+   * fit cannot flatter it), in [0, 1]: about 0.85 for an even tumble, 0.33
+   * for a hemisphere, 0 for one direction; 3-D fits below 0.30 are refused.
+   * For PLANAR 2·λ₂/(λ₂+λ₃) of the same covariance (1 = a full circle). */
   double coverage;
-  double direction_eigenvalues[3]; /* of that 3-D covariance, ascending */
+  /* Eigenvalues of the covariance of the calibrated unit directions
+   * W(m-b)/F, ascending (each 1/3 for an even cover). */
+  double direction_eigenvalues[3];
   /* λ_max/λ_2 of the normalised scatter: how distinct the fitted quadric is
    * from its neighbours (informative; refused above 1e8). */
   double condition;
