@@ -173,3 +173,78 @@ TEST(SimCalibrationScenario, IsDeterministicPerSeed) {
   EXPECT_EQ(ta.sensors, 4);
   for (const auto& p : {a, b, c}) std::remove(p.c_str());
 }
+
+// The benchmark: the correlation fusion (λ = 50) on the standard turntable
+// scenarios, with the calibration scenario's uncalibrated sensors; no
+// calibration, ours (from that sensors' 60 s tumble log, aligned to the
+// heading reference), and the truth.
+TEST(SimCalibrationScenario, PerturbedScenariosUncalibratedOursTrue) {
+  const std::uint64_t board_seed = 5;
+  skewmag::sim::CalibrationScenario cs = skewmag::sim::default_calibration_scenario(3);
+  const std::string log = temp("bench.csv");
+  sc::CalibrationSet truth;
+  ASSERT_EQ(skewmag::sim::simulate_calibration(cs, board_seed, log.c_str(), nullptr, &truth), SKEWMAG_OK);
+  skewmag_calibration_fit_config c;
+  skewmag_calibration_fit_config_default(&c);
+  c.field_ut = cs.earth.total_ut;
+  c.alignment = SKEWMAG_ALIGNMENT_REFERENCE;
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 9; ++i) c.mounting[k][i] = cs.geometry.rotation[k][i];
+  skewmag_calibration_fit* fit = nullptr;
+  ASSERT_EQ(skewmag_calibration_fit_create(&c, &fit), SKEWMAG_OK);
+  skewmag::io::DatasetReader reader;
+  ASSERT_EQ(reader.open(log.c_str()), SKEWMAG_OK);
+  skewmag::io::Record rec;
+  while (reader.next(&rec) == SKEWMAG_OK) {
+    const skewmag_sample_set s = to_set(rec);
+    double ref[3];
+    ASSERT_EQ(skewmag_calibration_reference_field(rec.heading_ref_deg, rec.accel_m_s2, cs.earth.total_ut,
+                                                  cs.earth.inclination_deg, ref), SKEWMAG_OK);
+    ASSERT_EQ(skewmag_calibration_fit_add_set(fit, &s, ref), SKEWMAG_OK);
+  }
+  ASSERT_EQ(skewmag_calibration_fit_solve(fit), SKEWMAG_OK) << skewmag_calibration_fit_message(fit);
+  std::remove(log.c_str());
+
+  std::printf("heading RMSE, correlation lambda=50, sensors with board errors (seed %llu), 60 s each:\n"
+              "  %-18s %12s %8s %8s\n", static_cast<unsigned long long>(board_seed), "scenario",
+              "uncalibrated", "ours", "true");
+  for (const char* name : {"turntable-clean", "turntable-magnet", "magnet-pass", "ferromagnetic"}) {
+    skewmag::sim::SimulationSpec spec;
+    ASSERT_EQ(skewmag::sim::make_scenario(name, 1, cs.geometry, &spec), SKEWMAG_OK) << name;
+    spec.duration_s = 60.0;
+    skewmag_fusion_config fc;
+    skewmag_fusion_config_default(&fc);
+    enum { kRaw, kOurs, kTrue, kCases };
+    skewmag_fusion* fusion[kCases] = {};
+    for (auto& f : fusion) ASSERT_EQ(skewmag_fusion_create(&fc, &f), SKEWMAG_OK);
+    ASSERT_EQ(skewmag_calibration_fit_apply(fit, fusion[kOurs]), SKEWMAG_OK);
+    for (uint32_t k = 0; k < 3; ++k) {
+      skewmag_calibration t;
+      copy_cal(truth.sensor[k], &t);
+      ASSERT_EQ(skewmag_fusion_set_calibration(fusion[kTrue], k, &t), SKEWMAG_OK);
+    }
+    double sum2[kCases] = {};
+    long used = 0;
+    skewmag::sim::simulate_with_board_errors(spec, 1, cs, board_seed, [&](const skewmag::io::Record& r) {
+      const skewmag_sample_set s = to_set(r);
+      for (int h = 0; h < kCases; ++h) {
+        skewmag_output o{};
+        o.struct_size = sizeof o;
+        if (skewmag_fusion_update(fusion[h], &s, &o) != SKEWMAG_OK) return false;
+        if (r.t < 1.0) continue;
+        const double e = std::remainder(o.magnetic_heading_deg - r.heading_ref_deg, 360.0);
+        sum2[h] += e * e;
+      }
+      if (r.t >= 1.0) ++used;
+      return true;
+    });
+    ASSERT_GT(used, 5000) << name;
+    double rmse[kCases];
+    for (int h = 0; h < kCases; ++h) rmse[h] = std::sqrt(sum2[h] / used);
+    std::printf("  %-18s %12.2f %8.3f %8.3f\n", name, rmse[kRaw], rmse[kOurs], rmse[kTrue]);
+    EXPECT_LT(rmse[kOurs], rmse[kTrue] + 0.2) << name;
+    EXPECT_GT(rmse[kRaw], rmse[kTrue] + 2.0) << name;
+    for (auto& f : fusion) skewmag_fusion_destroy(f);
+  }
+  skewmag_calibration_fit_destroy(fit);
+}

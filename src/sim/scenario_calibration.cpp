@@ -37,33 +37,52 @@ CalibrationScenario default_calibration_scenario(int sensors) {
   return s;
 }
 
+namespace {
+
+struct Board {
+  Mat3 mount[SKEWMAG_MAX_SENSORS], soft[SKEWMAG_MAX_SENSORS], mis[SKEWMAG_MAX_SENSORS];
+  Vec3 hard[SKEWMAG_MAX_SENSORS];
+  double euler_deg[SKEWMAG_MAX_SENSORS][3];
+};
+
+Board draw_board(const CalibrationScenario& sc, std::uint64_t seed) {
+  Board b;
+  for (int k = 0; k < sc.geometry.sensors; ++k) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) b.mount[k](i, j) = sc.geometry.rotation[k][3 * i + j];
+    Rng rng(seed, kBoardStream + static_cast<std::uint64_t>(k));
+    for (int i = 0; i < 3; ++i) b.hard[k][i] = rng.uniform(-sc.hard_iron_ut, sc.hard_iron_ut);
+    Mat3 e = Mat3::Zero();
+    for (int i = 0; i < 3; ++i) e(i, i) = rng.uniform(-sc.soft_iron, sc.soft_iron);
+    for (int i = 0; i < 3; ++i)
+      for (int j = i + 1; j < 3; ++j) e(i, j) = e(j, i) = rng.uniform(-0.5 * sc.soft_iron, 0.5 * sc.soft_iron);
+    b.soft[k] = Mat3::Identity() + e;
+    for (double& a : b.euler_deg[k]) a = rng.uniform(-sc.misalignment_deg, sc.misalignment_deg);
+    b.mis[k] = rotation_from_euler_deg(b.euler_deg[k][0], b.euler_deg[k][1], b.euler_deg[k][2]);
+  }
+  return b;
+}
+
+}  // namespace
+
 skewmag_status simulate_calibration(const CalibrationScenario& sc, std::uint64_t seed,
                                     const char* log_path, const char* truth_path,
                                     calibration::CalibrationSet* truth_out) {
   const io::Geometry& g = sc.geometry;
   const int n = g.sensors;
   std::vector<Ak8963Model> chips;
-  Mat3 mount[SKEWMAG_MAX_SENSORS], board_soft[SKEWMAG_MAX_SENSORS], mis[SKEWMAG_MAX_SENSORS];
-  Vec3 board_hard[SKEWMAG_MAX_SENSORS];
+  const Board board = draw_board(sc, seed);
+  const Mat3* mount = board.mount;
+  const Mat3* board_soft = board.soft;
+  const Mat3* mis = board.mis;
+  const Vec3* board_hard = board.hard;
   calibration::CalibrationSet truth;
   truth.sensors = n;
   truth.field_ut = sc.earth.total_ut;
   std::string notes[calibration::kFileMaxSensors];
   for (int k = 0; k < n; ++k) {
     chips.emplace_back(sc.mag, seed, static_cast<std::uint64_t>(k));
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) mount[k](i, j) = g.rotation[k][3 * i + j];
-    Rng rng(seed, kBoardStream + static_cast<std::uint64_t>(k));
-    for (int i = 0; i < 3; ++i) board_hard[k][i] = rng.uniform(-sc.hard_iron_ut, sc.hard_iron_ut);
-    Mat3 e = Mat3::Zero();
-    for (int i = 0; i < 3; ++i) e(i, i) = rng.uniform(-sc.soft_iron, sc.soft_iron);
-    for (int i = 0; i < 3; ++i)
-      for (int j = i + 1; j < 3; ++j) e(i, j) = e(j, i) = rng.uniform(-0.5 * sc.soft_iron, 0.5 * sc.soft_iron);
-    board_soft[k] = Mat3::Identity() + e;
-    const double r = rng.uniform(-sc.misalignment_deg, sc.misalignment_deg);
-    const double p = rng.uniform(-sc.misalignment_deg, sc.misalignment_deg);
-    const double y = rng.uniform(-sc.misalignment_deg, sc.misalignment_deg);
-    mis[k] = rotation_from_euler_deg(r, p, y);
+    const double r = board.euler_deg[k][0], p = board.euler_deg[k][1], y = board.euler_deg[k][2];
     // The truth in the fit's form (see the header).
     const Mat3 a = chips[static_cast<std::size_t>(k)].gain() * board_soft[k];
     const Vec3 b = chips[static_cast<std::size_t>(k)].gain() * board_hard[k] +
@@ -163,6 +182,45 @@ skewmag_status simulate_calibration(const CalibrationScenario& sc, std::uint64_t
   }
   if (truth_out) *truth_out = truth;
   return SKEWMAG_OK;
+}
+
+void simulate_with_board_errors(const SimulationSpec& spec, std::uint64_t seed,
+                                const CalibrationScenario& sc, std::uint64_t board_seed,
+                                const RecordSink& sink) {
+  const int n = sc.geometry.sensors;
+  const Board board = draw_board(sc, board_seed);
+  std::vector<Ak8963Model> chips;
+  for (int k = 0; k < n; ++k) chips.emplace_back(sc.mag, board_seed, static_cast<std::uint64_t>(k));
+  const double dt = 1.0 / spec.rate_hz;
+  const auto count = static_cast<long>(std::floor(spec.duration_s * spec.rate_hz + 1e-9));
+  const double decl = spec.scene.earth.declination_deg;
+  (void)seed;  // the scene's randomness is in spec already; the chips follow board_seed
+  for (long i = 0; i < count; ++i) {
+    const double t = static_cast<double>(i) * dt;
+    const PlatformState ps = spec.motion->at(t);
+    const Mat3 c_nb = Eigen::AngleAxisd(ps.yaw_rad, Vec3::UnitZ()).toRotationMatrix();
+    io::Record r;
+    r.t = t;
+    r.sensors = n;
+    for (int k = 0; k < n; ++k) {
+      const Vec3 offset(spec.geometry.position_m[k][0], spec.geometry.position_m[k][1],
+                        spec.geometry.position_m[k][2]);
+      const Vec3 where = ps.position_m + c_nb * offset;
+      const Vec3 chip = (board.mount[k] * board.mis[k]).transpose() *
+                        (c_nb.transpose() * spec.scene.total_ut(where, t));
+      const Ak8963Model::Reading m =
+          chips[static_cast<std::size_t>(k)].measure(board.soft[k] * chip + board.hard[k], i == 0 ? 0.0 : dt);
+      for (int a = 0; a < 3; ++a) r.field_ut[k][a] = m.field_ut[a];
+      if (m.overflow) r.flags[k] |= SKEWMAG_SAMPLE_OVERFLOW;
+    }
+    double mh = std::fmod(ps.yaw_rad / kDeg - decl, 360.0);
+    if (mh < 0.0) mh += 360.0;
+    r.has_heading_ref = true;
+    r.heading_ref_deg = mh;
+    r.has_disturbance_ref = true;
+    r.disturbance_ref_ut = spec.scene.disturbance_ut(ps.position_m, t).norm();
+    if (!sink(r)) return;
+  }
 }
 
 }  // namespace skewmag::sim

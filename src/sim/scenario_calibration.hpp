@@ -11,6 +11,7 @@
 #include "calibration/calibration_file.hpp"
 #include "io/geometry.hpp"
 #include "sim/physics.hpp"
+#include "sim/scenario.hpp"
 #include "sim/sensor_model.hpp"
 
 namespace skewmag::sim {
@@ -52,5 +53,16 @@ CalibrationScenario default_calibration_scenario(int sensors);
 skewmag_status simulate_calibration(const CalibrationScenario& scenario, std::uint64_t seed,
                                     const char* log_path, const char* truth_path,
                                     calibration::CalibrationSet* truth);
+
+// The same sensors (board errors and chips drawn from board_seed, as in
+// simulate_calibration) in another scenario: runs `spec` (a standard
+// scenario from make_scenario; its geometry must have the scenario's
+// sensor count) like simulate() does, with the board's hard iron, soft iron
+// and misalignment applied to every reading, and calls `sink` per record
+// (no IMU columns). The true calibration is simulate_calibration's for
+// board_seed. Deterministic in (spec, seed, scenario, board_seed).
+void simulate_with_board_errors(const SimulationSpec& spec, std::uint64_t seed,
+                                const CalibrationScenario& scenario, std::uint64_t board_seed,
+                                const RecordSink& sink);
 
 }  // namespace skewmag::sim
