@@ -249,6 +249,9 @@ class Engine {
     }
 
     const S flat_limit = min_var_ * static_cast<S>(window_.window());
+    if constexpr (N == 3) {
+      if (ready == 7u && fuse_three_steady(u, flat_limit, f, out)) return ready;
+    }
     for (int a = 0; a < 3; ++a) {
       // Pearson r (Eq. 15) for every pair of ready sensors on this axis.
       // 1/√C_kk once per sensor, so a pair costs two products instead of a
@@ -282,10 +285,16 @@ class Engine {
       // (Eq. 14), its absolute value the weight ω (Eq. 12).
       S omega[N];
       S total = S(0);
+      bool all_at_once = false;
+      if constexpr (N > 3) {
+        if (n_ready > 3) all_at_once = joint_all(r, ready, omega);
+      }
       for (int k = 0; k < N; ++k) {
-        omega[k] = S(0);
-        if (!(ready & (1u << k))) continue;
-        omega[k] = joint(r, ready, n_ready, k);
+        if (!(ready & (1u << k))) {
+          omega[k] = S(0);
+          continue;
+        }
+        if (!all_at_once) omega[k] = joint(r, ready, n_ready, k);
         total += omega[k];
         out.joint_correlation[k][a] = static_cast<double>(omega[k]);
       }
@@ -301,6 +310,64 @@ class Engine {
         if (ready & (1u << k)) f[a] += static_cast<S>(out.weights[k][a]) * u[k][a];
     }
     return ready;
+  }
+
+  // The paper's case in its steady state: three ready sensors, no flat
+  // series. The same arithmetic, in the same order, as the general path
+  // below, but one step at a time for all three axes, so the three axes'
+  // chains of square roots and divisions overlap instead of running one after
+  // the other. Returns false (nothing written) when a series is flat; the
+  // general path then handles the axis rules.
+  bool fuse_three_steady(const S (&u)[N][3], S flat_limit, S (&f)[3], Result& out) const {
+    S var[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < 3; ++k) {
+        var[a][k] = window_.comoment(a, k, k);
+        if (!(var[a][k] >= flat_limit)) return false;
+      }
+    S inv_sd[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < 3; ++k) inv_sd[a][k] = S(1) / std::sqrt(var[a][k]);
+    S r01[3], r02[3], r12[3];
+    for (int a = 0; a < 3; ++a) {
+      r01[a] = pearson_scaled(window_.comoment(a, 0, 1), inv_sd[a][0], inv_sd[a][1], false);
+      r02[a] = pearson_scaled(window_.comoment(a, 0, 2), inv_sd[a][0], inv_sd[a][2], false);
+      r12[a] = pearson_scaled(window_.comoment(a, 1, 2), inv_sd[a][1], inv_sd[a][2], false);
+    }
+    S omega[3][3];  // [a][k]
+    for (int a = 0; a < 3; ++a) {
+      omega[a][0] = joint_correlation_pair(r01[a], r02[a], r12[a], epsilon_, printed_);
+      omega[a][1] = joint_correlation_pair(r01[a], r12[a], r02[a], epsilon_, printed_);
+      omega[a][2] = joint_correlation_pair(r02[a], r12[a], r01[a], epsilon_, printed_);
+    }
+    for (int a = 0; a < 3; ++a) {
+      const S total = ((S(0) + omega[a][0]) + omega[a][1]) + omega[a][2];
+      for (int k = 0; k < 3; ++k) out.joint_correlation[k][a] = static_cast<double>(omega[a][k]);
+      if (!(total > S(1e-12))) {
+        equal_weights(7u, a, out);
+      } else {
+        const S inv_total = S(1) / total;
+        for (int k = 0; k < 3; ++k) out.weights[k][a] = static_cast<double>(omega[a][k] * inv_total);
+      }
+      for (int k = 0; k < 3; ++k) f[a] += static_cast<S>(out.weights[k][a]) * u[k][a];
+    }
+    return true;
+  }
+
+  // ρ of every ready sensor from one factorisation (n_ready >= 4); false
+  // when that is not possible and joint() must be asked per sensor.
+  bool joint_all(const S (&r)[N][N], std::uint8_t ready, S (&omega)[N]) const {
+    int idx[N];
+    int m = 0;
+    for (int j = 0; j < N; ++j)
+      if (ready & (1u << j)) idx[m++] = j;
+    S rm[N][N];
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < m; ++j) rm[i][j] = r[idx[i]][idx[j]];
+    S rho[N];
+    if (!joint_correlation_all<S, N>(rm, m, epsilon_, rho)) return false;
+    for (int i = 0; i < m; ++i) omega[idx[i]] = rho[i];
+    return true;
   }
 
   S joint(const S (&r)[N][N], std::uint8_t ready, int n_ready, int k) const {

@@ -71,31 +71,78 @@ S joint_correlation_pair(S r_ea, S r_eb, S r_ab, S epsilon, bool printed) {
 // guard returns the best bound we have, max |r_i|.
 template <typename S, int M>
 S joint_correlation_ridge(const S (&r)[M], const S (&R)[M][M], int m, S epsilon) {
+  // Row-by-row (Cholesky-Banachiewicz) with 1/L_jj kept: one square root and
+  // one division per pivot; the rest are products, off the latency chain.
   S L[M][M];
+  S inv_diag[M];
   S y[M];
   S maxabs = S(0);
+  if (m > M) m = M;  // never; tells the optimiser the loops stay inside the arrays
   for (int i = 0; i < m; ++i) maxabs = std::fabs(r[i]) > maxabs ? std::fabs(r[i]) : maxabs;
   for (int i = 0; i < m; ++i) {
-    for (int j = 0; j <= i; ++j) {
-      S s = R[i][j] + (i == j ? epsilon : S(0));
+    for (int j = 0; j < i; ++j) {
+      S s = R[i][j];
       for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k];
-      if (i == j) {
-        if (!(s > S(0))) return maxabs;
-        L[i][i] = std::sqrt(s);
-      } else {
-        L[i][j] = s / L[j][j];
-      }
+      L[i][j] = s * inv_diag[j];
     }
+    S d = R[i][i] + epsilon;
+    for (int k = 0; k < i; ++k) d -= L[i][k] * L[i][k];
+    if (!(d > S(0))) return maxabs;
+    const S l = std::sqrt(d);
+    L[i][i] = l;
+    inv_diag[i] = S(1) / l;
   }
   // ρ² = |L⁻¹ r|²
   S q = S(0);
   for (int i = 0; i < m; ++i) {
     S s = r[i];
     for (int k = 0; k < i; ++k) s -= L[i][k] * y[k];
-    y[i] = s / L[i][i];
+    y[i] = s * inv_diag[i];
     q += y[i] * y[i];
   }
   return std::sqrt(q);
+}
+
+// The n-sensor form for every sensor of one axis at once. With A = R + εI
+// over all m sensors and P = A⁻¹, the Schur complement of sensor k gives
+//     1/P_kk = A_kk - r_kᵀ (A_{-k})⁻¹ r_k = (1 + ε) - ρ_k²,
+// so one Cholesky factorisation and the diagonal of A⁻¹ replace m
+// factorisations of the (m-1)×(m-1) matrices. Returns false (and the caller
+// uses joint_correlation_ridge per sensor) when A is not numerically positive
+// definite.
+template <typename S, int M>
+bool joint_correlation_all(const S (&R)[M][M], int m, S epsilon, S (&rho)[M]) {
+  if (m > M) m = M;  // never; as above
+  S L[M][M];
+  S inv_diag[M];
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < i; ++j) {
+      S s = R[i][j];
+      for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k];
+      L[i][j] = s * inv_diag[j];
+    }
+    S d = S(1) + epsilon;
+    for (int k = 0; k < i; ++k) d -= L[i][k] * L[i][k];
+    if (!(d > S(0))) return false;
+    const S l = std::sqrt(d);
+    L[i][i] = l;
+    inv_diag[i] = S(1) / l;
+  }
+  // W = L⁻¹ column by column; P_kk = Σ_i W_ik².
+  for (int j = 0; j < m; ++j) {
+    S w[M];
+    w[j] = inv_diag[j];
+    S p = w[j] * w[j];
+    for (int i = j + 1; i < m; ++i) {
+      S s = S(0);
+      for (int k = j; k < i; ++k) s -= L[i][k] * w[k];
+      w[i] = s * inv_diag[i];
+      p += w[i] * w[i];
+    }
+    const S rho2 = (S(1) + epsilon) - S(1) / p;
+    rho[j] = rho2 > S(0) ? std::sqrt(rho2) : S(0);
+  }
+  return true;
 }
 
 }  // namespace skewmag::fusion

@@ -111,38 +111,47 @@ class WindowStats {
     S c[3][kPairs];
   };
 
+  // Both updates below work on local copies of the 3·N series values and
+  // write the accumulator back once: through `acc` and the ring pointer the
+  // compiler cannot rule out aliasing, and would otherwise reload every value
+  // after every store.
+
   // Welford: one more sample.
   static void add(Acc& acc, const S (&v)[3][N]) {
     const S inv = S(1) / static_cast<S>(acc.n + 1);
-    for (int a = 0; a < 3; ++a) {
-      S before[N], after[N];
+    S mean[3][N], before[3][N], after[3][N];
+    std::memcpy(mean, acc.mean, sizeof mean);
+    for (int a = 0; a < 3; ++a)
       for (int k = 0; k < N; ++k) {
-        before[k] = v[a][k] - acc.mean[a][k];
-        acc.mean[a][k] += before[k] * inv;
-        after[k] = v[a][k] - acc.mean[a][k];
+        before[a][k] = v[a][k] - mean[a][k];
+        mean[a][k] += before[a][k] * inv;
+        after[a][k] = v[a][k] - mean[a][k];
       }
+    std::memcpy(acc.mean, mean, sizeof mean);
+    for (int a = 0; a < 3; ++a)
       for (int i = 0; i < N; ++i)
-        for (int j = i; j < N; ++j) acc.c[a][pair_index(i, j)] += before[i] * after[j];
-    }
+        for (int j = i; j < N; ++j) acc.c[a][pair_index(i, j)] += before[a][i] * after[a][j];
     ++acc.n;
   }
 
   // The sliding replace above, oldest sample `slot` out, v in.
   void replace(Acc& acc, const S* slot, const S (&v)[3][N]) const {
     const S inv = inv_window_;
-    for (int a = 0; a < 3; ++a) {
-      S d[N], old_dev[N], new_dev[N];
+    S o[3][N], mean[3][N], d[3][N], old_dev[3][N], new_dev[3][N];
+    std::memcpy(o, slot, sizeof o);
+    std::memcpy(mean, acc.mean, sizeof mean);
+    for (int a = 0; a < 3; ++a)
       for (int k = 0; k < N; ++k) {
-        const S o = slot[a * N + k];
-        d[k] = v[a][k] - o;
-        old_dev[k] = o - acc.mean[a][k];
-        acc.mean[a][k] += d[k] * inv;
-        new_dev[k] = v[a][k] - acc.mean[a][k];
+        d[a][k] = v[a][k] - o[a][k];
+        old_dev[a][k] = o[a][k] - mean[a][k];
+        mean[a][k] += d[a][k] * inv;
+        new_dev[a][k] = v[a][k] - mean[a][k];
       }
+    std::memcpy(acc.mean, mean, sizeof mean);
+    for (int a = 0; a < 3; ++a)
       for (int i = 0; i < N; ++i)
         for (int j = i; j < N; ++j)
-          acc.c[a][pair_index(i, j)] += d[i] * new_dev[j] + old_dev[i] * d[j];
-    }
+          acc.c[a][pair_index(i, j)] += d[a][i] * new_dev[a][j] + old_dev[a][i] * d[a][j];
   }
 
   // Two-pass over the ring (the whole window).
