@@ -38,6 +38,7 @@ void usage(std::FILE* to) {
                "  --bus DEV             AK8963s on a Linux i2c-dev node [--mpu9250 ADDR] [--addr A,B,C]\n"
                "  --replay FILE         a dataset (docs/dataset.md) at its recorded rate\n"
                "  --fast                no pacing: the simulated clock / the log as fast as possible\n"
+               "  --speed X             --replay at X times its recorded rate (default 1)\n"
                "  --rate HZ             acquisition rate for --sim/--bus (default 100)\n"
                "  --rate-deg-s R        turntable rate for --sim (default 20)\n"
                "  --noise UT            chip noise for --sim, uT rms (default 0.3)\n"
@@ -168,6 +169,7 @@ int run(int argc, char** argv) {
     else if (!std::strcmp(a, "--mpu9250")) ok = parse_long(v, 0x68, 0x69, &so.mpu9250_addr);
     else if (!std::strcmp(a, "--addr")) ok = parse_addrs(v, so.addrs);
     else if (!std::strcmp(a, "--rate")) ok = parse_double(v, 0.1, 200.0, &so.rate_hz);
+    else if (!std::strcmp(a, "--speed")) ok = parse_double(v, 1e-3, 1e4, &so.speed);
     else if (!std::strcmp(a, "--rate-deg-s")) ok = parse_double(v, -3600.0, 3600.0, &so.table_rate_deg_s);
     else if (!std::strcmp(a, "--noise")) ok = parse_double(v, 0.0, 100.0, &so.noise_ut);
     else if (!std::strcmp(a, "--duration")) ok = parse_double(v, 0.0, 1e9, &duration);

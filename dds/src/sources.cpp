@@ -151,6 +151,7 @@ class ReplaySource final : public Source {
 
   bool open(const SourceOptions& o) {
     fast_ = o.fast;
+    speed_ = o.speed;
     if (reader_.open(o.replay_path.c_str()) != SKEWMAG_OK) return fail(o.replay_path + ": " + parse_text());
     const int n = reader_.columns().sensors;
     // Mountings as `skewmag replay` takes them: the file's '# sensorK:' lines,
@@ -177,7 +178,8 @@ class ReplaySource final : public Source {
     if (!apply_calibration(o.calibration_path, static_cast<std::uint32_t>(n), fusion_, &builder_, &error_))
       return false;
     stamp_recorded_ = o.stamp_recorded;
-    description_ = "replay of " + o.replay_path + (fast_ ? " (as fast as possible)" : " (recorded rate)");
+    description_ = "replay of " + o.replay_path +
+                   (fast_ ? " (as fast as possible)" : " (recorded rate x " + std::to_string(speed_) + ")");
     return true;
   }
 
@@ -197,7 +199,7 @@ class ReplaySource final : public Source {
     }
     if (!fast_) {
       // Recorded rate: the row becomes available at start + (t − t0).
-      const std::int64_t due = start_mono_ns_ + std::llround((r.t - t0_) * 1e9);
+      const std::int64_t due = start_mono_ns_ + std::llround((r.t - t0_) / speed_ * 1e9);
       timespec ts{static_cast<time_t>(due / 1000000000), static_cast<long>(due % 1000000000)};
       // EINTR (SIGINT/SIGTERM) ends the wait early; the caller then stops.
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
@@ -246,6 +248,7 @@ class ReplaySource final : public Source {
   io::DatasetReader reader_;
   skewmag_fusion* fusion_ = nullptr;
   bool fast_ = false;
+  double speed_ = 1.0;
   bool stamp_recorded_ = false;
   bool started_ = false;
   double t0_ = 0.0;

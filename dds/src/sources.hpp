@@ -23,6 +23,7 @@ struct SourceOptions {
   std::uint8_t addrs[3] = {0x0C, 0x0D, 0x0E};
   std::string replay_path;      // --replay
   bool fast = false;            // sim: simulated clock only; replay: no pacing
+  double speed = 1.0;           // replay: recorded rate × speed
   double rate_hz = 100.0;       // acquisition rate (sim, bus)
   double table_rate_deg_s = 20.0;
   double noise_ut = 0.3;

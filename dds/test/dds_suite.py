@@ -228,28 +228,31 @@ def rss_kib(pid):
 
 
 def case_no_subscriber(c):
-    p = c.start("pub", c.pub("--sim", "--fast"))
-    rss = []  # (seconds since start, KiB), every 0.25 s for 8 s
+    # A 100 Hz log replayed 100x: 10,000 sample sets/s (30,000 writes/s),
+    # sustained, for 14 s, with nobody listening.
+    log = c.path("log1500s.csv")
+    subprocess.run([c.a.skewmag, "simulate", "magnet-pass", "--duration", "1500", "--out", log], check=True)
+    p = c.start("pub", c.pub("--replay", log, "--speed", "100"))
+    rss = []  # (seconds since start, KiB), every 0.25 s
     t0 = time.monotonic()
-    while time.monotonic() - t0 < 8.0:
+    while time.monotonic() - t0 < 14.0:
         time.sleep(0.25)
         if p.poll() is not None:
             raise Failure("the publisher exited while it had no subscriber")
         rss.append((time.monotonic() - t0, rss_kib(p.pid)))
-    check(True, "the publisher ran 8 s with no subscriber")
+    check(True, "the publisher ran 14 s with no subscriber")
     p.send_signal(signal.SIGTERM)
     check(c.wait(p, 10) == 0, "SIGTERM: clean shutdown, exit 0")
     ps = pub_summary(c.text("pub"))
     check("stopped by signal" in c.text("pub"), "summary line says it was stopped by the signal")
     check(ps["sent"] > 100000 and ps["errors"] == 0, f"it kept publishing ({ps['sent']:.0f} samples, no write error)")
-    # Cyclone and malloc warm up in the first seconds and have transient
-    # peaks; a leak raises the floor. Compare the floor of 2-3 s with that of
-    # 6-8 s: about 3.5 s x the rate apart (> 150,000 samples, so 512 KiB
-    # catches anything from ~3 bytes per sample up).
-    early = min(k for t, k in rss if 2.0 <= t < 3.0)
-    late = min(k for t, k in rss if t >= 6.0)
+    # Warm-up and transient peaks aside, a leak raises the floor: compare the
+    # floor of 3-5 s with that of 11-14 s, > 60,000 samples apart, so 512 KiB
+    # catches anything from ~9 bytes per sample up.
+    early = min(k for t, k in rss if 3.0 <= t < 5.0)
+    late = min(k for t, k in rss if t >= 11.0)
     print(f"RSS KiB: {[k for _, k in rss]}")
-    print(f"RSS floor 2-3 s {early} KiB, 6-8 s {late} KiB; {ps['sent']:.0f} samples at {ps['rate']:.0f}/s")
+    print(f"RSS floor 3-5 s {early} KiB, 11-14 s {late} KiB; {ps['sent']:.0f} samples at {ps['rate']:.0f}/s")
     if c.a.sanitized:
         print(f"sanitizer build: RSS growth {late - early:+d} KiB not judged (the allocator quarantines frees)")
     else:
