@@ -28,6 +28,15 @@ fi
 if ! comm -13 "$tmp.exported" "$tmp.declared" > "$tmp.missing" || [ -s "$tmp.missing" ]; then
   echo "declared with SKEWMAG_API but not exported:"; sed 's/^/  /' "$tmp.missing"; status=1
 fi
+# The dlopen table (struct skewmag_api) has a member for every declared
+# function but skewmag_get_api, named without the prefix.
+sed -n '/^typedef struct skewmag_api {/,/^} skewmag_api;/p' "$inc/skewmag/skewmag.h" | tr '\n' ' ' |
+  grep -o '(\*[a-z0-9_]*)' | tr -d '(*)' | sed 's/^/skewmag_/' | sort -u > "$tmp.table"
+grep -v '^skewmag_get_api$' "$tmp.declared" > "$tmp.declared_no_entry"
+if ! comm -3 "$tmp.table" "$tmp.declared_no_entry" > "$tmp.tablediff" || [ -s "$tmp.tablediff" ]; then
+  echo "skewmag_api table and declarations differ (left: only in the table, right: only declared):"
+  sed 's/^/  /' "$tmp.tablediff"; status=1
+fi
 n=$(wc -l < "$tmp.exported")
-[ "$status" -eq 0 ] && echo "exports OK: $n skewmag_* functions, all declared, nothing else"
+[ "$status" -eq 0 ] && echo "exports OK: $n skewmag_* functions, all declared, all in the skewmag_api table, nothing else"
 exit $status

@@ -21,10 +21,12 @@
  * every driver that holds a copy of it; the library never calls it from two
  * threads at once unless the caller does.
  */
+/* The umbrella header first: it includes this one after the core types and
+ * before the function table, which uses the types declared here. */
+#include "skewmag/skewmag.h"
+
 #ifndef SKEWMAG_DRIVER_H
 #define SKEWMAG_DRIVER_H
-
-#include "skewmag/skewmag.h"
 
 #ifdef __cplusplus
 extern "C" {

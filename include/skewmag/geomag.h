@@ -38,10 +38,12 @@
  *   A caller that has no coefficient file gives the declination,
  *   inclination and intensity directly wherever the API asks for them.
  */
+/* The umbrella header first: it includes this one after the core types and
+ * before the function table, which uses the types declared here. */
+#include "skewmag/skewmag.h"
+
 #ifndef SKEWMAG_GEOMAG_H
 #define SKEWMAG_GEOMAG_H
-
-#include "skewmag/skewmag.h"
 
 #ifdef __cplusplus
 extern "C" {

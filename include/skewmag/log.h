@@ -9,10 +9,12 @@
  * grow with the file. A malformed row is an error with its line number,
  * never skipped. A handle is used by one thread at a time.
  */
+/* The umbrella header first: it includes this one after the core types and
+ * before the function table, which uses the types declared here. */
+#include "skewmag/skewmag.h"
+
 #ifndef SKEWMAG_LOG_H
 #define SKEWMAG_LOG_H
-
-#include "skewmag/skewmag.h"
 
 #ifdef __cplusplus
 extern "C" {
