@@ -7,6 +7,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
+# A rustup toolchain (cargo, rustfmt for bindgen's output) when the image has one.
+[ -d "$HOME/.cargo/bin" ] && export PATH="$HOME/.cargo/bin:$PATH"
 
 presets=("$@")
 [ ${#presets[@]} -gt 0 ] || presets=(default asan-ubsan tsan fuzz)
