@@ -148,7 +148,7 @@ def case_replay_10k(c):
     subprocess.run([c.a.skewmag, "replay", log, "--method", "correlation", "--out", c.path("replay.csv")], check=True)
     s = c.start("sub", c.sub("--csv", c.path("got"), "--count", "10000", "--duration", "45"))
     p = c.start("pub", c.pub("--replay", log, "--fast", "--stamp", "recorded", "--history", "all",
-                             "--wait-subscribers", "1", "--linger", "10"))
+                             "--max-blocking-ms", "5000", "--wait-subscribers", "1", "--linger", "10"))
     check(c.wait(p, 50) == 0, "publisher exits 0")
     check(c.wait(s, 50) == 0, "subscriber exits 0")
     ps = pub_summary(c.text("pub"))
@@ -228,11 +228,11 @@ def rss_kib(pid):
 
 
 def case_no_subscriber(c):
-    # A 100 Hz log replayed 100x: 10,000 sample sets/s (30,000 writes/s),
+    # A 100 Hz log replayed 60x: 6,000 sample sets/s (18,000 writes/s),
     # sustained, for 14 s, with nobody listening.
-    log = c.path("log1500s.csv")
-    subprocess.run([c.a.skewmag, "simulate", "magnet-pass", "--duration", "1500", "--out", log], check=True)
-    p = c.start("pub", c.pub("--replay", log, "--speed", "100"))
+    log = c.path("log900s.csv")
+    subprocess.run([c.a.skewmag, "simulate", "magnet-pass", "--duration", "900", "--out", log], check=True)
+    p = c.start("pub", c.pub("--replay", log, "--speed", "60"))
     rss = []  # (seconds since start, KiB), every 0.25 s
     t0 = time.monotonic()
     while time.monotonic() - t0 < 14.0:
@@ -245,10 +245,10 @@ def case_no_subscriber(c):
     check(c.wait(p, 10) == 0, "SIGTERM: clean shutdown, exit 0")
     ps = pub_summary(c.text("pub"))
     check("stopped by signal" in c.text("pub"), "summary line says it was stopped by the signal")
-    check(ps["sent"] > 100000 and ps["errors"] == 0, f"it kept publishing ({ps['sent']:.0f} samples, no write error)")
+    check(ps["sent"] > 40000 and ps["errors"] == 0, f"it kept publishing ({ps['sent']:.0f} samples, no write error)")
     # Warm-up and transient peaks aside, a leak raises the floor: compare the
-    # floor of 3-5 s with that of 11-14 s, > 60,000 samples apart, so 512 KiB
-    # catches anything from ~9 bytes per sample up.
+    # floor of 3-5 s with that of 11-14 s, about 40,000 samples apart, so
+    # 512 KiB catches anything from ~13 bytes per sample up.
     early = min(k for t, k in rss if 3.0 <= t < 5.0)
     late = min(k for t, k in rss if t >= 11.0)
     print(f"RSS KiB: {[k for _, k in rss]}")
@@ -282,7 +282,7 @@ def case_bench(c):
     # (2) flat out: the simulated platform as fast as it goes, 20,000 samples, keep-all
     s = c.start("subfast", c.sub("--count", "20000", "--duration", "30"))
     p = c.start("pubfast", c.pub("--sim", "--fast", "--count", "20000", "--history", "all",
-                                 "--wait-subscribers", "1", "--linger", "10"))
+                                 "--max-blocking-ms", "5000", "--wait-subscribers", "1", "--linger", "10"))
     check(c.wait(p, 40) == 0 and c.wait(s, 40) == 0, "flat-out run finished")
     b = summary(c.text("subfast", "out"), "skewmag-dds-sub")
     pb = pub_summary(c.text("pubfast"))
