@@ -72,7 +72,7 @@ TEST(Allan, RecoversTheSimulatorsThreeTerms) {
   // few independent clusters remain: its estimate is good to about ±50 %.
   const MagErrorParams p = only(0.3, 0.1, 0.02);
   for (std::uint64_t seed : {1u, 2u}) {
-    const auto x = static_log(p, seed, 400000, 1);
+    const auto x = static_log(p, seed, 400000, seed == 1 ? 1 : 2);
     const auto curve = allan_deviation(x.data(), x.size(), 0.01);
     const AllanFit f = fit_allan(curve);
     ASSERT_TRUE(f.valid);

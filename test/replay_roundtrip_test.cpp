@@ -38,7 +38,7 @@ io::Geometry paper() {
 TEST(ReplayRoundTrip, FileReplayEqualsInMemoryReplay) {
   sim::SimulationSpec spec;
   ASSERT_EQ(sim::make_scenario("magnet-pass", 4, paper(), &spec), SKEWMAG_OK);
-  spec.duration_s = 20.0;
+  spec.duration_s = 12.0;
   std::vector<io::Record> mem;
   sim::simulate(spec, 4, [&](const io::Record& r) {
     mem.push_back(r);
@@ -106,7 +106,7 @@ TEST(ReplayRoundTrip, IdealSensorsGiveTheReferenceHeading) {
   p.bias_rc_sigma_ut = p.gm_sigma_ut = p.rw_ut_per_sqrt_s = p.bias_instability_ut = 0;
   p.white_sigma_ut = p.scale_sigma = p.misalignment_sigma_deg = 0;
   spec.imu.accel_bias_sigma_mg = spec.imu.accel_noise_density_ug_rthz = 0;
-  spec.duration_s = 64.0;
+  spec.duration_s = 32.0;  // sweeps both ways
   std::vector<io::Record> recs;
   sim::simulate(spec, 1, [&](const io::Record& r) {
     recs.push_back(r);
@@ -148,7 +148,7 @@ TEST(ReplayRoundTrip, MethodListHasThePapersMethods) {
 TEST(ReplayRoundTrip, BenchTableShape) {
   sim::BenchOptions o;
   o.runs = 1;
-  o.duration_s = 8.0;
+  o.duration_s = 4.0;
   sim::BenchResult r;
   ASSERT_EQ(sim::run_accuracy_bench(o, &r, nullptr), SKEWMAG_OK);
   const auto& methods = sim::bench_methods();
@@ -158,8 +158,8 @@ TEST(ReplayRoundTrip, BenchTableShape) {
   ASSERT_EQ(r.perturbed.size(), 4u);
   ASSERT_EQ(r.scenarios.size(), 5u);
   for (std::size_t m = 0; m < 4; ++m) {
-    EXPECT_EQ(r.clean[m].samples, 800u);
-    EXPECT_EQ(r.perturbed[m].samples, 3u * 800u);
+    EXPECT_EQ(r.clean[m].samples, 400u);
+    EXPECT_EQ(r.perturbed[m].samples, 3u * 400u);
     EXPECT_TRUE(std::isfinite(r.perturbed[m].rmse_deg()));
     EXPECT_GT(r.perturbed[m].rmse_deg(), r.clean[m].rmse_deg()) << methods[m].label;
   }

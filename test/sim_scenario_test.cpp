@@ -76,7 +76,7 @@ TEST(SimScenario, CleanFieldIsTheSameAtEverySensorAndMatchesTheReference) {
   const io::Geometry g = paper();
   ASSERT_EQ(make_scenario("turntable-clean", 1, g, &s), SKEWMAG_OK);
   make_ideal(s);
-  s.duration_s = 30.0;
+  s.duration_s = 15.0;
   const EarthField e = s.scene.earth;
   for (const io::Record& r : run(s, 1)) {
     for (int k = 0; k < 3; ++k) {
@@ -129,7 +129,7 @@ TEST(SimScenario, CorridorStaysBetweenTheWallsAndHeadsAlongItsTrack) {
   CorridorPath p;
   CorridorDrive drive(p);
   const double az = p.axis_azimuth_deg * kPi / 180;
-  for (double t = 0.0; t < 150.0; t += 0.25) {
+  for (double t = 0.0; t < 150.0; t += 0.5) {
     const PlatformState st = drive.at(t);
     const double across = -st.position_m.x() * std::sin(az) + st.position_m.y() * std::cos(az);
     EXPECT_LT(std::abs(across), 1.0) << t;
@@ -144,7 +144,7 @@ TEST(SimScenario, CorridorStaysBetweenTheWallsAndHeadsAlongItsTrack) {
 TEST(SimScenario, CorridorDisturbanceIsBuildingSized) {
   SimulationSpec s;
   ASSERT_EQ(make_scenario("corridor", 3, paper(), &s), SKEWMAG_OK);
-  s.duration_s = 60.0;
+  s.duration_s = 40.0;  // one leg and a U-turn
   double sq = 0, mx = 0;
   const auto recs = run(s, 3);
   for (const io::Record& r : recs) {

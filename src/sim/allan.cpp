@@ -46,7 +46,9 @@ AllanFit fit_allan(const std::vector<AllanPoint>& curve) {
     const AllanPoint& p = curve[static_cast<std::size_t>(i)];
     const double s2 = p.adev * p.adev;
     if (!(s2 > 0.0)) return best;
-    const double w = 1.0 / s2;  // relative residuals: every point counts alike on a log plot
+    // Relative residuals, each point trusted by its number of independent
+    // clusters (the Allan variance estimate's relative error is ~1/√clusters).
+    const double w = std::sqrt(p.independent) / s2;
     a(i, 0) = w / p.tau_s;
     a(i, 1) = w;
     a(i, 2) = w * p.tau_s;

@@ -13,10 +13,14 @@ Vec3 normal3(Rng& r, double sigma) { return Vec3(r.normal(), r.normal(), r.norma
 
 // Exact discretisation of a first-order Gauss–Markov process of steady-state
 // σ and time constant τ over dt: x ← φ·x + σ·√(1−φ²)·w, φ = e^(−dt/τ).
-void gauss_markov_step(Vec3& x, double sigma, double tau, double dt, Rng& r) {
-  if (!(sigma > 0.0) || !(tau > 0.0) || !(dt > 0.0)) return;
-  const double phi = std::exp(-dt / tau);
-  x = phi * x + normal3(r, sigma * std::sqrt(1.0 - phi * phi));
+void gauss_markov_coefficients(double sigma, double tau, double dt, double* phi, double* drive) {
+  if (!(sigma > 0.0) || !(tau > 0.0) || !(dt > 0.0)) {
+    *phi = 1.0;
+    *drive = 0.0;
+    return;
+  }
+  *phi = std::exp(-dt / tau);
+  *drive = sigma * std::sqrt(1.0 - *phi * *phi);
 }
 }  // namespace
 
@@ -52,14 +56,19 @@ Vec3 Ak8963Model::dynamic_bias() const {
 
 void Ak8963Model::advance(double dt) {
   if (!(dt > 0.0)) return;
-  gauss_markov_step(gm_, p_.gm_sigma_ut, p_.gm_tau_s, dt, rng_);
-  rw_ += normal3(rng_, p_.rw_ut_per_sqrt_s * std::sqrt(dt));
-  const double q = kBiasInstabilityScale * p_.bias_instability_ut;
-  double tau = kBiasInstabilityFirstTau;
-  for (Vec3& b : bi_) {
-    gauss_markov_step(b, q, tau, dt, rng_);
-    tau *= 4.0;
+  if (dt != cached_dt_) {
+    gauss_markov_coefficients(p_.gm_sigma_ut, p_.gm_tau_s, dt, &phi_[0], &drive_[0]);
+    const double q = kBiasInstabilityScale * p_.bias_instability_ut;
+    double tau = kBiasInstabilityFirstTau;
+    for (int i = 1; i <= kBiasInstabilityTerms; ++i, tau *= 4.0)
+      gauss_markov_coefficients(q, tau, dt, &phi_[i], &drive_[i]);
+    cached_dt_ = dt;
   }
+  // A term that is switched off draws no numbers (the others' streams stay put).
+  if (drive_[0] > 0.0) gm_ = phi_[0] * gm_ + normal3(rng_, drive_[0]);
+  rw_ += normal3(rng_, p_.rw_ut_per_sqrt_s * std::sqrt(dt));
+  for (int i = 0; i < kBiasInstabilityTerms; ++i)
+    if (drive_[i + 1] > 0.0) bi_[i] = phi_[i + 1] * bi_[i] + normal3(rng_, drive_[i + 1]);
 }
 
 Ak8963Model::Reading Ak8963Model::measure(const Vec3& b_sensor_ut, double dt) {

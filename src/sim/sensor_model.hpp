@@ -80,6 +80,11 @@ class Ak8963Model {
   Vec3 gm_ = Vec3::Zero();
   Vec3 rw_ = Vec3::Zero();
   Vec3 bi_[kBiasInstabilityTerms];
+  // Discretisation of the Gauss–Markov terms for the last dt (the rate is
+  // fixed, so exp() runs once, not per sample): [0] b^GM, [1..] b^BI.
+  double cached_dt_ = -1.0;
+  double phi_[kBiasInstabilityTerms + 1] = {};
+  double drive_[kBiasInstabilityTerms + 1] = {};
 };
 
 // Gyroscope and accelerometer of a MEMS IMU (MPU-9250 class), after a

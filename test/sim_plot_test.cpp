@@ -1,0 +1,57 @@
+// The Fig. 8 SVG: built from a short simulation, well formed, no NaN.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "sim/plot.hpp"
+#include "sim/scenario.hpp"
+
+using namespace skewmag;
+
+TEST(SimPlot, RendersEveryMethodAndTheReference) {
+  io::Geometry g;
+  ASSERT_EQ(io::geometry_preset(SKEWMAG_MOUNTING_PAPER, 3, io::kDefaultSensorRadiusM, &g), SKEWMAG_OK);
+  sim::SimulationSpec spec;
+  ASSERT_EQ(sim::make_scenario("magnet-pass", 2, g, &spec), SKEWMAG_OK);
+  spec.duration_s = 12.0;
+  std::vector<io::Record> recs;
+  sim::simulate(spec, 2, [&](const io::Record& r) {
+    recs.push_back(r);
+    return true;
+  });
+  sim::HeadingPlot plot;
+  plot.title = "a <test> & title";
+  ASSERT_EQ(sim::build_heading_plot(recs, g, true, &plot), SKEWMAG_OK);
+  ASSERT_EQ(plot.estimates.size(), 4u);
+  for (const auto& e : plot.estimates) {
+    EXPECT_EQ(e.y.size(), recs.size());
+    EXPECT_GT(e.rmse_deg, 0.0);
+  }
+  const std::string svg = sim::render_heading_svg(plot);
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
+  EXPECT_NE(svg.find("</svg>"), std::string::npos);
+  EXPECT_NE(svg.find("a &lt;test&gt; &amp; title"), std::string::npos);
+  EXPECT_NE(svg.find("Proposed [lambda=50]"), std::string::npos);
+  EXPECT_NE(svg.find("reference"), std::string::npos);
+  EXPECT_EQ(svg.find("nan"), std::string::npos);
+  EXPECT_EQ(svg.find("inf"), std::string::npos);
+  // Every opened polyline is closed.
+  std::size_t open = 0, close = 0;
+  for (std::size_t p = 0; (p = svg.find("<polyline", p)) != std::string::npos; ++p) ++open;
+  for (std::size_t p = 0; (p = svg.find("'/>", p)) != std::string::npos; ++p) ++close;
+  EXPECT_GT(open, 5u);
+  EXPECT_GE(close, open);
+}
+
+TEST(SimPlot, NeedsAReference) {
+  io::Geometry g;
+  ASSERT_EQ(io::geometry_preset(SKEWMAG_MOUNTING_PAPER, 3, io::kDefaultSensorRadiusM, &g), SKEWMAG_OK);
+  std::vector<io::Record> recs(3);
+  for (auto& r : recs) {
+    r.sensors = 3;
+    r.field_ut[0][0] = r.field_ut[1][0] = r.field_ut[2][0] = 20.0;
+  }
+  sim::HeadingPlot plot;
+  EXPECT_EQ(sim::build_heading_plot(recs, g, true, &plot), SKEWMAG_ERR_NOT_DETERMINED);
+}
