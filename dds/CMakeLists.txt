@@ -2,6 +2,13 @@
 # not depend on DDS; this folder adds the IDL types, the publisher
 # skewmag-dds-pub, the subscriber skewmag-dds-sub and their tests.
 find_package(CycloneDDS REQUIRED)
+# Debian's CMake files have no CycloneDDS::idlc target; idlc_generate needs
+# /usr/bin/idlc from cyclonedds-tools.
+find_program(SKEWMAG_IDLC idlc)
+if(NOT SKEWMAG_IDLC)
+  message(FATAL_ERROR "SKEWMAG_WITH_DDS needs idlc (Debian: cyclonedds-tools); "
+                      "install it or configure with -DSKEWMAG_WITH_DDS=OFF")
+endif()
 
 idlc_generate(TARGET skewmag_dds_idl
   FILES ${CMAKE_CURRENT_SOURCE_DIR}/idl/ros_msgs.idl ${CMAKE_CURRENT_SOURCE_DIR}/idl/skewmag_msgs.idl

@@ -2,7 +2,7 @@
 # through netns.sh (a private network namespace with only lo when root) and
 # with CYCLONEDDS_URI naming the loopback-only configuration.
 find_package(GTest REQUIRED)
-find_package(Python3 REQUIRED COMPONENTS Interpreter)
+find_package(Python3 COMPONENTS Interpreter)
 
 add_executable(dds_mapping_test dds_mapping_test.cpp)
 target_link_libraries(dds_mapping_test PRIVATE skewmag_dds_support GTest::gtest GTest::gtest_main skewmag_warnings)
@@ -25,6 +25,13 @@ idlc_generate(TARGET dds_rosidl_types
 add_executable(dds_ros_reader dds_ros_reader.c)
 target_link_libraries(dds_ros_reader PRIVATE dds_rosidl_types CycloneDDS::ddsc)
 
+add_test(NAME dds.mapping COMMAND dds_mapping_test)
+set_tests_properties(dds.mapping PROPERTIES LABELS dds TIMEOUT 30)
+if(NOT Python3_FOUND)
+  message(WARNING "python3 not found: the DDS end-to-end tests are not registered")
+  return()
+endif()
+
 set(_env "CYCLONEDDS_URI=file://${SKEWMAG_DDS_CONFIG}")
 set(_suite sh ${CMAKE_CURRENT_SOURCE_DIR}/netns.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dds_suite.py
   --pub $<TARGET_FILE:skewmag_dds_pub> --sub $<TARGET_FILE:skewmag_dds_sub>
@@ -34,8 +41,6 @@ if(SKEWMAG_SANITIZED)  # the cache option test/ declares; set by the sanitizer p
   list(APPEND _suite --sanitized)
 endif()
 
-add_test(NAME dds.mapping COMMAND dds_mapping_test)
-set_tests_properties(dds.mapping PROPERTIES LABELS dds TIMEOUT 30)
 # name → domain id (distinct, so that tests run in parallel without a namespace stay apart)
 set(_cases replay_10k:11 late_join:12 restart:13 no_subscriber:14 ros_types:15 bench:16 config:17)
 foreach(c IN LISTS _cases)
