@@ -1,5 +1,7 @@
 #include "io/dataset.hpp"
 
+#include "io/geometry.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdarg>
@@ -301,6 +303,23 @@ skewmag_status DatasetReader::next(Record* r) {
   have_prev_t_ = true;
   *r = out;
   return SKEWMAG_OK;
+}
+
+bool geometry_from_log_metadata(const DatasetReader& r, Geometry* g) {
+  if (!g) return false;
+  std::string text = "skewmag-geometry 1\n";
+  for (int k = 0; k < r.columns().sensors; ++k) {
+    char key[24];
+    std::snprintf(key, sizeof key, "sensor%d", k);
+    const char* v = r.metadata_value(key);
+    if (!v) return false;
+    text += "sensor " + std::to_string(k) + " " + v + "\n";
+  }
+  Geometry parsed;
+  if (geometry_parse(text.c_str(), &parsed, nullptr) != SKEWMAG_OK || parsed.sensors != r.columns().sensors)
+    return false;
+  *g = parsed;
+  return true;
 }
 
 // ---------------------------------------------------------------------------

@@ -105,6 +105,11 @@ class DatasetReader {
   ParseError error_;
 };
 
+// The geometry `skewmag simulate` records as '# sensorK: r00 .. r22 px py pz'
+// metadata lines; false when the file has none (or they do not parse).
+struct Geometry;
+bool geometry_from_log_metadata(const DatasetReader& reader, Geometry* out);
+
 class DatasetWriter {
  public:
   DatasetWriter() = default;

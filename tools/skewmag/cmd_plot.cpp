@@ -22,6 +22,7 @@ namespace sim = skewmag::sim;
 void usage(std::FILE* to) {
   std::fprintf(to,
                "usage: skewmag plot FILE --out PLOT.svg [--geometry paper|tetrahedron|GEOMETRY_FILE]\n"
+               "                    (default: the file's '# sensorK:' metadata, else paper/tetrahedron)\n"
                "                    [--from S] [--to S] [--no-tilt] [--title TEXT]\n"
                "       skewmag plot --scenario NAME [--seed N] [--duration S] --out PLOT.svg ...\n\n"
                "Replays the dataset (or simulates the scenario) with raw, kalman and\n"
@@ -131,8 +132,11 @@ int run_plot(int argc, char** argv) {
     io::DatasetReader reader;
     if (reader.open(file.c_str()) != SKEWMAG_OK) return fail_parse(file.c_str(), reader.error());
     n = reader.columns().sensors;
+    // As replay: --geometry, else the file's '# sensorK:' metadata, else a preset.
     const char* spec = geometry.empty() ? (n == 3 ? "paper" : "tetrahedron") : geometry.c_str();
-    if (io::geometry_from_spec(spec, n, &g, &perr) != SKEWMAG_OK) return fail_parse(spec, perr);
+    if ((!geometry.empty() || !io::geometry_from_log_metadata(reader, &g)) &&
+        io::geometry_from_spec(spec, n, &g, &perr) != SKEWMAG_OK)
+      return fail_parse(spec, perr);
     if (g.sensors != n) {
       std::fprintf(stderr, "skewmag plot: the geometry has %d sensors, the file %d\n", g.sensors, n);
       return 1;

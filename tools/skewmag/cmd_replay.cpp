@@ -51,19 +51,6 @@ void print_error(const char* what, const io::ParseError& e) {
   else std::fprintf(stderr, "skewmag replay: %s: %s\n", what, e.message);
 }
 
-// The geometry written by `skewmag simulate` as '# sensorK: R(9) p(3)'.
-bool geometry_from_metadata(const io::DatasetReader& r, io::Geometry* g) {
-  std::string text = "skewmag-geometry 1\n";
-  for (int k = 0; k < r.columns().sensors; ++k) {
-    char key[24];
-    std::snprintf(key, sizeof key, "sensor%d", k);
-    const char* v = r.metadata_value(key);
-    if (!v) return false;
-    text += "sensor " + std::to_string(k) + " " + v + "\n";
-  }
-  return io::geometry_parse(text.c_str(), g, nullptr) == SKEWMAG_OK && g->sensors == r.columns().sensors;
-}
-
 int run_replay(int argc, char** argv) {
   std::string file, out, geometry, method_name;
   unsigned window = SKEWMAG_WINDOW_PAPER_LONG;
@@ -167,7 +154,7 @@ int run_replay(int argc, char** argv) {
       std::fprintf(stderr, "skewmag replay: the geometry has %d sensors, the file %d\n", ro.geometry.sensors, n);
       return 1;
     }
-  } else if (geometry_from_metadata(reader, &ro.geometry)) {
+  } else if (io::geometry_from_log_metadata(reader, &ro.geometry)) {
     geometry_used = "file metadata";
   } else {
     geometry_used = n == 3 ? "paper" : "tetrahedron";
