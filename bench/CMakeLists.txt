@@ -21,6 +21,10 @@ if(TARGET skewmag_cli)
 endif()
 
 if(SKEWMAG_BUILD_TESTS)
-  add_test(NAME bench.report COMMAND skewmag_bench)
+  # Five repetitions in random order, medians: on a shared machine a burst of
+  # load then spreads over all benchmarks instead of skewing one ratio.
+  add_test(NAME bench.report COMMAND skewmag_bench --benchmark_repetitions=5
+    --benchmark_enable_random_interleaving=true --benchmark_min_time=0.2
+    --benchmark_report_aggregates_only=true)
   set_tests_properties(bench.report PROPERTIES LABELS bench TIMEOUT 1800 RUN_SERIAL TRUE)
 endif()

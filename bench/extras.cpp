@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -63,10 +64,20 @@ class FloatDoubleCompare {
     const double d = std::fabs(testsupport::angle_diff(of.heading_deg, od.heading_deg));
     sum_sq_ += d * d;
     ++compared_;
+    if (d > 0.05) ++over_;
     if (d > worst_) {
       worst_ = d;
       worst_t_ = s.t;
     }
+    // Samples where the two scalars took a different discrete decision: a ρ
+    // snapped to 0 in one and not the other (Eq. 14's numerator snap is
+    // 1024 ulp of the scalar, ~1.2e-4 in float), or a different quiet axis.
+    bool decided_alike = (od.status & 0xE0u) == (of.status & 0xE0u);
+    for (uint32_t k = 0; k < s.sensor_count; ++k)
+      for (int a = 0; a < 3; ++a)
+        if ((od.joint_correlation[k][a] == 0.0) != (of.joint_correlation[k][a] == 0.0)) decided_alike = false;
+    if (decided_alike) worst_alike_ = std::fmax(worst_alike_, d);
+    else ++decided_apart_;
   }
   bool ok() const { return ok_; }
   void print(const char* what) const {
@@ -74,17 +85,20 @@ class FloatDoubleCompare {
       std::printf("  %-44s failed (fusion error)\n", what);
       return;
     }
-    std::printf("  %-44s %9zu samples  max |Δ| %.6f° (t = %.2f s)  rms %.2e°\n", what, samples_, worst_, worst_t_,
-                compared_ ? std::sqrt(sum_sq_ / static_cast<double>(compared_)) : 0.0);
+    std::printf("  %-44s %9zu samples  max |Δ| %.6f° (t = %.2f s)  rms %.2e°  > 0.05°: %zu\n", what, samples_,
+                worst_, worst_t_, compared_ ? std::sqrt(sum_sq_ / static_cast<double>(compared_)) : 0.0, over_);
+    std::printf("  %-44s max |Δ| %.6f° where float and double snapped alike; %zu samples snapped apart\n", "",
+                worst_alike_, decided_apart_);
   }
   double worst() const { return worst_; }
+  double worst_alike() const { return worst_alike_; }
 
  private:
   skewmag_fusion* d_ = nullptr;
   skewmag_fusion* f_ = nullptr;
   bool ok_ = false;
-  std::size_t samples_ = 0, compared_ = 0;
-  double worst_ = 0.0, worst_t_ = 0.0, sum_sq_ = 0.0;
+  std::size_t samples_ = 0, compared_ = 0, over_ = 0, decided_apart_ = 0;
+  double worst_ = 0.0, worst_t_ = 0.0, sum_sq_ = 0.0, worst_alike_ = 0.0;
 };
 
 skewmag_sample_set to_sample(const io::Record& r) {
@@ -106,8 +120,15 @@ skewmag_sample_set to_sample(const io::Record& r) {
 struct ChildResult {
   bool ok = false;
   double wall_s = 0.0;
+  double cpu_s = 0.0;  // user + system
   long max_rss_kib = 0;
 };
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
 
 // fork + exec, stdout to `out`; wall time and the child's peak RSS (wait4).
 ChildResult run_child(const std::vector<std::string>& args, const char* out) {
@@ -129,6 +150,8 @@ ChildResult run_child(const std::vector<std::string>& args, const char* out) {
   if (wait4(pid, &status, 0, &ru) != pid) return r;
   r.wall_s = seconds_since(t0);
   r.max_rss_kib = ru.ru_maxrss;
+  r.cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+            static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
   r.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
   return r;
 }
@@ -169,7 +192,7 @@ bool write_prefix(const std::string& from, const std::string& to, long rows) {
 
 bool report_float_accuracy(double* worst_deg) {
   std::printf("\n== Float vs double heading (correlation, n = 3, paper mounting) ==\n");
-  double worst = 0.0;
+  double worst = 0.0, worst_alike = 0.0;
   bool any = false;
   for (uint32_t w : {10u, 50u}) {
     const skewmag_fusion_config c = testsupport::config(3, w, SKEWMAG_METHOD_CORRELATION);
@@ -182,6 +205,7 @@ bool report_float_accuracy(double* worst_deg) {
     if (cmp.ok()) {
       any = true;
       worst = std::fmax(worst, cmp.worst());
+      worst_alike = std::fmax(worst_alike, cmp.worst_alike());
     }
   }
 #ifdef SKEWMAG_BENCH_HAVE_SIM
@@ -205,11 +229,13 @@ bool report_float_accuracy(double* worst_deg) {
       if (cmp.ok()) {
         any = true;
         worst = std::fmax(worst, cmp.worst());
+      worst_alike = std::fmax(worst_alike, cmp.worst_alike());
       }
     }
   }
 #endif
-  std::printf("  largest difference: %.6f° (target <= 0.05°: %s)\n", worst, worst <= 0.05 ? "met" : "MISSED");
+  std::printf("  largest difference: %.6f° (target <= 0.05°: %s); %.6f° where both took the same snapping decisions\n",
+              worst, worst <= 0.05 ? "met" : "MISSED", worst_alike);
   *worst_deg = worst;
   return any;
 }
@@ -244,17 +270,21 @@ bool report_replay(double fuse_ns) {
   io::Record rec;
   long rows = 0;
   const Clock::time_point t0 = Clock::now();
+  const double c0 = thread_cpu_s();
   if (reader.open(log.c_str()) == SKEWMAG_OK)
     while (reader.next(&rec) == SKEWMAG_OK) ++rows;
-  const double parse_s = seconds_since(t0);
+  const double parse_cpu = thread_cpu_s() - c0, parse_s = seconds_since(t0);
   if (rows != kRows) {
     std::printf("  reader stopped after %ld rows\n", rows);
     return false;
   }
-  std::printf("  parse only (DatasetReader::next)  %7.3f s  %6.0f ns/row\n", parse_s, parse_s * 1e9 / rows);
-  if (fuse_ns > 0)
-    std::printf("  fuse only (c_api, λ=50, double)    %7.3f s  %6.1f ns/row (from the benchmark above)\n",
+  std::printf("  parse only (DatasetReader::next)    %7.3f s CPU (%.3f s wall)  %6.0f ns/row CPU\n", parse_cpu,
+              parse_s, parse_cpu * 1e9 / rows);
+  if (fuse_ns > 0) {
+    std::printf("  fuse only (c_api, λ=50, double)     %7.3f s CPU  %6.1f ns/row (from the benchmark above)\n",
                 fuse_ns * rows / 1e9, fuse_ns);
+    std::printf("  parse / fuse: %.1f (target: parsing not the bottleneck by 10x)\n", parse_cpu * 1e9 / rows / fuse_ns);
+  }
 
   struct Run {
     const char* label;
@@ -273,7 +303,8 @@ bool report_replay(double fuse_ns) {
       std::printf("  %-36s failed\n", r.label);
       continue;
     }
-    std::printf("  %-36s %7.3f s wall  peak RSS %6.1f MiB\n", r.label, c.wall_s, c.max_rss_kib / 1024.0);
+    std::printf("  %-36s %7.3f s CPU  %7.3f s wall  peak RSS %6.1f MiB\n", r.label, c.cpu_s, c.wall_s,
+                c.max_rss_kib / 1024.0);
   }
   std::printf("  command: %s replay %s --method correlation --summary\n", cli.c_str(), log.c_str());
   return true;

@@ -22,14 +22,16 @@ if(NOT CMAKE_CROSSCOMPILING)
       if(arm_gxx)
         add_test(NAME embedded.cortex_m4f COMMAND ${CMAKE_COMMAND}
           -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${bin}/cortex-m4f -P ${src}/firmware_ctest.cmake)
-        set_tests_properties(embedded.cortex_m4f PROPERTIES LABELS embedded TIMEOUT 900)
+        set_tests_properties(embedded.cortex_m4f PROPERTIES LABELS embedded TIMEOUT 900
+          FIXTURES_SETUP skewmag_cortex_m4f)
         # The check itself must bite: an image that calls malloc is refused.
         add_test(NAME embedded.check_refuses_malloc COMMAND ${CMAKE_COMMAND}
           -DELF=${bin}/cortex-m4f/examples/firmware/skewmag_firmware_malloc_probe.elf
           -DNM=arm-none-eabi-nm -DSIZE=arm-none-eabi-size -DFLASH_BUDGET=${SKEWMAG_FW_FLASH_BUDGET}
           -P ${src}/firmware_check.cmake)
         set_tests_properties(embedded.check_refuses_malloc PROPERTIES LABELS embedded
-          DEPENDS embedded.cortex_m4f WILL_FAIL TRUE)
+          FIXTURES_REQUIRED skewmag_cortex_m4f
+          PASS_REGULAR_EXPRESSION "forbidden symbols: [^\n]*malloc")
       endif()
     endfunction()
     cmake_language(EVAL CODE "cmake_language(DEFER DIRECTORY [[${PROJECT_SOURCE_DIR}]]
