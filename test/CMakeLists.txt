@@ -44,3 +44,8 @@ if(NOT SKEWMAG_SANITIZED)
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 endif()
+
+if(TARGET skewmag_cli)
+  add_test(NAME cli.replay_calibration COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay_calibration.sh
+    $<TARGET_FILE:skewmag_cli> ${CMAKE_CURRENT_BINARY_DIR}/replay_calibration)
+endif()

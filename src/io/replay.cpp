@@ -1,5 +1,7 @@
 #include "io/replay.hpp"
 
+#include "skewmag/calibration.h"
+
 #include <cmath>
 #include <cstring>
 
@@ -67,8 +69,16 @@ skewmag_status Replayer::init(const ReplayOptions& o, int sensors) {
   c.declination_deg = o.declination_deg;
   for (int k = 0; k < sensors; ++k) std::memcpy(c.mounting[k], o.geometry.rotation[k], sizeof c.mounting[k]);
   skewmag_fusion* f = nullptr;
-  const skewmag_status st = skewmag_fusion_create(&c, &f);
+  message_[0] = '\0';
+  skewmag_status st = skewmag_fusion_create(&c, &f);
   if (st != SKEWMAG_OK) return st;
+  if (o.calibration_file) {
+    st = skewmag_fusion_load_calibration_file(f, o.calibration_file, message_, sizeof message_);
+    if (st != SKEWMAG_OK) {
+      skewmag_fusion_destroy(f);
+      return st;
+    }
+  }
   skewmag_fusion_destroy(fusion_);
   fusion_ = f;
   use_accel_ = o.use_accel;

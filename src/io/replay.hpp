@@ -43,6 +43,7 @@ struct ReplayOptions {
   Geometry geometry;                // rotations used as the fusion's mounting
   double declination_deg = 0.0;
   bool use_accel = true;            // pass ax,ay,az for tilt compensation
+  const char* calibration_file = nullptr;  // a calibration file to apply (docs/calibration.md)
 };
 
 class Replayer {
@@ -52,8 +53,10 @@ class Replayer {
   Replayer(const Replayer&) = delete;
   Replayer& operator=(const Replayer&) = delete;
 
-  // Creates the fusion for `sensors` sensors (must equal the geometry's).
+  // Creates the fusion for `sensors` sensors (must equal the geometry's) and
+  // applies the calibration file if one is named; on failure message() says why.
   skewmag_status init(const ReplayOptions& o, int sensors);
+  const char* message() const { return message_; }
   // Fuses one record; when it has heading_ref, the magnetic heading's error
   // goes into stats().
   skewmag_status step(const Record& r, skewmag_output* out);
@@ -64,6 +67,7 @@ class Replayer {
   bool use_accel_ = true;
   int sensors_ = 0;
   HeadingErrorStats stats_;
+  char message_[256] = "";
 };
 
 }  // namespace skewmag::io

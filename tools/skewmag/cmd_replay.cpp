@@ -22,7 +22,7 @@ void usage(std::FILE* to) {
   std::fprintf(to,
                "usage: skewmag replay FILE --method METHOD [--window N]\n"
                "                      [--geometry paper|tetrahedron|GEOMETRY_FILE] [--declination DEG]\n"
-               "                      [--no-tilt] [--out FILE] [--summary]\n"
+               "                      [--calibration CAL] [--no-tilt] [--out FILE] [--summary]\n"
                "       skewmag replay --list-methods\n\n"
                "Fuses every row of a dataset (docs/dataset.md; FILE - is stdin) and writes\n"
                "t,heading_deg,magnetic_heading_deg,status[,heading_ref,error_deg] to --out\n"
@@ -32,6 +32,7 @@ void usage(std::FILE* to) {
                "--window: lambda for correlation (default 50). --geometry: the mountings\n"
                "(default: the file's '# sensorK:' metadata, else paper for 3 sensors,\n"
                "tetrahedron otherwise). --declination: added to heading_deg (default 0).\n"
+               "--calibration: a calibration file (skewmag calibrate) applied before fusion.\n"
                "--no-tilt: ignore ax,ay,az (treat the platform as level).\n");
 }
 
@@ -52,7 +53,7 @@ void print_error(const char* what, const io::ParseError& e) {
 }
 
 int run_replay(int argc, char** argv) {
-  std::string file, out, geometry, method_name;
+  std::string file, out, geometry, method_name, calibration;
   unsigned window = SKEWMAG_WINDOW_PAPER_LONG;
   double declination = 0.0;
   bool summary = false, no_tilt = false;
@@ -106,6 +107,10 @@ int run_replay(int argc, char** argv) {
       const char* v = value(a);
       if (!v) return 2;
       out = v;
+    } else if (!std::strcmp(a, "--calibration")) {
+      const char* v = value("--calibration");
+      if (!v) return 2;
+      calibration = v;
     } else if (!std::strcmp(a, "--summary")) {
       summary = true;
     } else if (!std::strcmp(a, "--no-tilt")) {
@@ -164,9 +169,11 @@ int run_replay(int argc, char** argv) {
       return 1;
     }
   }
+  if (!calibration.empty()) ro.calibration_file = calibration.c_str();
   io::Replayer rp;
   if ((st = rp.init(ro, n)) != SKEWMAG_OK) {
-    std::fprintf(stderr, "skewmag replay: cannot create the fusion: %s\n", skewmag_strerror(st));
+    std::fprintf(stderr, "skewmag replay: cannot create the fusion: %s%s%s\n", skewmag_strerror(st),
+                 rp.message()[0] ? ": " : "", rp.message());
     return 1;
   }
 
