@@ -27,7 +27,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 include(GNUInstallDirs)
 
 add_library(skewmag_warnings INTERFACE)
-target_compile_options(skewmag_warnings INTERFACE -Wall -Wextra -Wshadow
+# Messages go into fixed-size caller buffers and are cut at their end by
+# design (snprintf), which GCC's -Wformat-truncation reports at -O2/-O3.
+target_compile_options(skewmag_warnings INTERFACE -Wall -Wextra -Wshadow -Wno-format-truncation
   $<$<COMPILE_LANGUAGE:CXX>:-Wconversion-null> $<$<BOOL:${SKEWMAG_WERROR}>:-Werror>)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
