@@ -363,8 +363,8 @@ SKEWMAG_API skewmag_status skewmag_fusion_init(const skewmag_fusion_config *conf
  * skewmag_fusion_destroy. Errors: as init, plus ERR_NO_MEMORY. */
 SKEWMAG_API skewmag_status skewmag_fusion_create(const skewmag_fusion_config *config,
                                                  skewmag_fusion **fusion);
-/* Frees a handle made by skewmag_fusion_create; NULL is ignored. Must not be
- * called on a handle made by skewmag_fusion_init. */
+/* Frees a handle made by skewmag_fusion_create. NULL, and a handle made by
+ * skewmag_fusion_init (whose memory the caller owns), are ignored. */
 SKEWMAG_API void skewmag_fusion_destroy(skewmag_fusion *fusion);
 
 /* Empties the window and the filter state; configuration and calibration
