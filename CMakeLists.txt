@@ -29,7 +29,9 @@ include(GNUInstallDirs)
 add_library(skewmag_warnings INTERFACE)
 # Messages go into fixed-size caller buffers and are cut at their end by
 # design (snprintf), which GCC's -Wformat-truncation reports at -O2/-O3.
-target_compile_options(skewmag_warnings INTERFACE -Wall -Wextra -Wshadow -Wno-format-truncation
+# Clang has no such warning and rejects the flag under -Werror.
+target_compile_options(skewmag_warnings INTERFACE -Wall -Wextra -Wshadow
+  $<$<OR:$<COMPILE_LANG_AND_ID:C,GNU>,$<COMPILE_LANG_AND_ID:CXX,GNU>>:-Wno-format-truncation>
   $<$<COMPILE_LANGUAGE:CXX>:-Wconversion-null> $<$<BOOL:${SKEWMAG_WERROR}>:-Werror>)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
