@@ -113,4 +113,21 @@ skewmag_status Replayer::step(const Record& r, skewmag_output* out) {
   return SKEWMAG_OK;
 }
 
+void ReplayRowFormat::header(RowWriter& w) const {
+  w.text("t").text("heading_deg").text("magnetic_heading_deg").text("status");
+  if (heading_ref_) w.text("heading_ref").text("error_deg");
+  w.end_row();
+}
+
+void ReplayRowFormat::row(RowWriter& w, const Record& r, const skewmag_output& o) const {
+  w.fixed(o.t, 4).fixed(o.heading_deg, 4).fixed(o.magnetic_heading_deg, 4).uint(o.status);
+  if (heading_ref_) {
+    if (r.has_heading_ref)
+      w.fixed(r.heading_ref_deg, 4).fixed(heading_error_deg(o.magnetic_heading_deg, r.heading_ref_deg), 4);
+    else
+      w.empty().empty();
+  }
+  w.end_row();
+}
+
 }  // namespace skewmag::io

@@ -7,6 +7,7 @@
 
 #include "io/dataset.hpp"
 #include "io/geometry.hpp"
+#include "io/row_writer.hpp"
 #include "skewmag/skewmag.h"
 
 namespace skewmag::io {
@@ -68,6 +69,21 @@ class Replayer {
   int sensors_ = 0;
   HeadingErrorStats stats_;
   char message_[256] = "";
+};
+
+// The per-sample rows `skewmag replay` writes (docs/dataset.md):
+//   t,heading_deg,magnetic_heading_deg,status[,heading_ref,error_deg]
+// angles with 4 decimals; the last two columns when the input has
+// heading_ref, empty in a row without one. A new column goes into header()
+// and row() at the same place (and into the docs).
+class ReplayRowFormat {
+ public:
+  explicit ReplayRowFormat(const Columns& input) : heading_ref_(input.heading_ref) {}
+  void header(RowWriter& w) const;
+  void row(RowWriter& w, const Record& r, const skewmag_output& o) const;
+
+ private:
+  bool heading_ref_;
 };
 
 }  // namespace skewmag::io

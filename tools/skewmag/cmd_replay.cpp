@@ -3,13 +3,12 @@
 #include <unistd.h>
 
 #include <cerrno>
-#include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <string>
 
 #include "command.hpp"
+#include "io/cli_values.hpp"
 #include "io/dataset.hpp"
 #include "io/geometry.hpp"
 #include "io/replay.hpp"
@@ -81,10 +80,8 @@ int run_replay(int argc, char** argv) {
     } else if (!std::strcmp(a, "--window")) {
       const char* v = value(a);
       if (!v) return 2;
-      char* end = nullptr;
-      errno = 0;
-      const long w = std::strtol(v, &end, 10);
-      if (errno || *end || w < long(SKEWMAG_WINDOW_MIN) || w > long(SKEWMAG_WINDOW_MAX)) {
+      long w = 0;
+      if (!io::parse_long(v, SKEWMAG_WINDOW_MIN, SKEWMAG_WINDOW_MAX, &w)) {
         std::fprintf(stderr, "skewmag replay: --window wants an integer %u..%u, not '%s'\n",
                      SKEWMAG_WINDOW_MIN, SKEWMAG_WINDOW_MAX, v);
         return 2;
@@ -97,9 +94,7 @@ int run_replay(int argc, char** argv) {
     } else if (!std::strcmp(a, "--declination")) {
       const char* v = value(a);
       if (!v) return 2;
-      char* end = nullptr;
-      declination = std::strtod(v, &end);
-      if (*end || !std::isfinite(declination) || declination < -180.0 || declination > 180.0) {
+      if (!io::parse_double(v, -180.0, 180.0, &declination)) {
         std::fprintf(stderr, "skewmag replay: --declination wants degrees in [-180, 180], not '%s'\n", v);
         return 2;
       }
@@ -189,10 +184,9 @@ int run_replay(int argc, char** argv) {
   } else if (!summary || out == "-") {
     rows = stdout;
   }
-  const bool ref = reader.columns().heading_ref;
-  if (rows) {
-    std::fprintf(rows, "t,heading_deg,magnetic_heading_deg,status%s\n", ref ? ",heading_ref,error_deg" : "");
-  }
+  const io::ReplayRowFormat format(reader.columns());
+  io::RowWriter writer(rows);
+  if (rows) format.header(writer);
   const bool tty = isatty(STDERR_FILENO) != 0;
   io::Record rec;
   skewmag_output o;
@@ -201,26 +195,18 @@ int run_replay(int argc, char** argv) {
     if ((st = rp.step(rec, &o)) != SKEWMAG_OK) {
       std::fprintf(stderr, "skewmag replay: %s: line %ld: the fusion refused the row: %s\n", file.c_str(),
                    reader.line(), skewmag_strerror(st));
+      writer.flush();
       if (own_rows) std::fclose(rows);
       return 1;
     }
     ++count;
-    if (rows) {
-      std::fprintf(rows, "%.4f,%.4f,%.4f,%u", o.t, o.heading_deg, o.magnetic_heading_deg, o.status);
-      if (ref) {
-        if (rec.has_heading_ref)
-          std::fprintf(rows, ",%.4f,%.4f", rec.heading_ref_deg,
-                       io::heading_error_deg(o.magnetic_heading_deg, rec.heading_ref_deg));
-        else
-          std::fputs(",,", rows);
-      }
-      std::fputc('\n', rows);
-    }
+    if (rows) format.row(writer, rec, o);
     if (tty && count % 20000 == 0) std::fprintf(stderr, "\rreplayed %ld rows", count);
   }
   if (tty && count >= 20000) std::fprintf(stderr, "\r                          \r");
-  if (own_rows && std::fclose(rows) != 0) {
-    std::fprintf(stderr, "skewmag replay: cannot write '%s'\n", out.c_str());
+  const bool written = writer.flush() && (!rows || std::fflush(rows) == 0);
+  if ((own_rows && std::fclose(rows) != 0) || !written) {
+    std::fprintf(stderr, "skewmag replay: cannot write '%s'\n", own_rows ? out.c_str() : "stdout");
     return 1;
   }
   if (st != SKEWMAG_ERR_NOT_READY) {
