@@ -37,6 +37,10 @@ target_link_libraries(dlopen_host_test PRIVATE ${CMAKE_DL_LIBS} m skewmag_warnin
 add_dependencies(dlopen_host_test skewmag)
 add_test(NAME abi.dlopen COMMAND dlopen_host_test $<TARGET_SONAME_FILE:skewmag>)
 
+# The stored ABI baseline (abidiff), the policy cases that show what the check
+# passes and fails, and a host built against the frozen 1.0.0 headers: test/abi/.
+add_subdirectory(abi)
+
 if(NOT SKEWMAG_SANITIZED)
   # Install into a scratch prefix and build consumers against it.
   add_test(NAME package.install_consumer COMMAND ${CMAKE_COMMAND}
