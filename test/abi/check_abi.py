@@ -72,7 +72,9 @@ def main(argv):
     lib, headers, work, baselines = argv[1], argv[2], argv[3], argv[4:]
     os.makedirs(work, exist_ok=True)
     current = os.path.join(work, 'current.abi')
-    subprocess.run(['sh', os.path.join(HERE, 'abi_dump.sh'), lib, headers, current], check=True)
+    if subprocess.run(['sh', os.path.join(HERE, 'abi_dump.sh'), lib, headers, current]).returncode:
+        print('abidw could not read %s' % lib, file=sys.stderr)
+        return 1
     failed = False
     for base in baselines:
         label = os.path.basename(base)
@@ -84,9 +86,12 @@ def main(argv):
         # Verdict: everything but additions must be unchanged.
         rc, report = abidiff('--no-added-syms', base, seen_by_old)
         ok = rc == 0
-        print('== %s vs %s: %s' % (lib, label, 'compatible' if ok else
-                                      'INCOMPATIBLE (abidiff exit %d)' % rc))
-        print(report.rstrip())
+        # abidiff's exit status is a bit set: 1 error, 2 usage, 4 change, 8 incompatible.
+        verdict = ('compatible' if ok else 'abidiff could not compare (exit %d)' % rc
+                   if rc & 3 else 'INCOMPATIBLE (abidiff exit %d)' % rc)
+        print('== %s vs %s: %s' % (lib, label, verdict))
+        if report.strip():
+            print(report.rstrip())
         for name, (old, new, fields) in sorted(grown.items()):
             print('  appended to %s (%d -> %d bytes): %s' % (name, old, new, ', '.join(fields)))
         if ok:
