@@ -1,12 +1,16 @@
 #include "dds_common.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <climits>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+
+#include "io/cli_values.hpp"
 
 namespace skewmag::dds {
 
@@ -97,18 +101,16 @@ int parse_qos_option(int argc, char** argv, int* i, QosOptions* q, const char* p
     else if (!std::strcmp(v, "all")) q->history = HistoryKind::KeepAll;
     else return bad();
   } else if (!std::strcmp(a, "--depth")) {
-    char* end = nullptr;
-    const long d = std::strtol(v, &end, 10);
-    if (*end || d < 1 || d > 100000) return bad();
+    long d = 0;
+    if (!io::parse_long(v, 1, 100000, &d)) return bad();
     q->depth = static_cast<std::int32_t>(d);
   } else if (!std::strcmp(a, "--durability")) {
     if (!std::strcmp(v, "volatile")) q->transient_local = false;
     else if (!std::strcmp(v, "transient-local")) q->transient_local = true;
     else return bad();
   } else {
-    char* end = nullptr;
-    const long long ms = std::strtoll(v, &end, 10);
-    if (*end || ms < 0 || ms > 3600000) return bad();
+    long ms = 0;
+    if (!io::parse_long(v, 0, 3600000, &ms)) return bad();
     q->max_blocking_ms = ms;
   }
   return 1;
@@ -139,6 +141,21 @@ std::int64_t monotonic_ns() {
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
+
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+void on_stop_signal(int) { g_stop = 1; }
+}  // namespace
+
+void catch_stop_signals() {
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_stop_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool stop_requested() { return g_stop != 0; }
 
 std::int64_t realtime_ns() {
   timespec ts;

@@ -45,6 +45,12 @@ extern const char* const kQosUsage;
 dds_qos_t* make_qos(const QosOptions& q);
 std::string describe(const QosOptions& q);
 
+// SIGINT and SIGTERM set a flag that stop_requested() reads. Installed
+// without SA_RESTART, so that sleeps and waits end early (EINTR) and the
+// program finishes with its summary line.
+void catch_stop_signals();
+bool stop_requested();
+
 std::int64_t monotonic_ns();
 std::int64_t realtime_ns();
 

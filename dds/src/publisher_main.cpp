@@ -1,11 +1,6 @@
 // skewmag-dds-pub: runs the chain (simulated chips, real chips or a log),
 // fuses through the library and publishes the field, the heading and the
 // diagnostics on Cyclone DDS, readable by ROS 2 nodes (docs/dds.md).
-#include <signal.h>
-
-#include <cerrno>
-#include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -13,15 +8,15 @@
 
 #include "dds/dds.h"
 #include "dds_common.hpp"
+#include "io/cli_values.hpp"
+#include "io/replay.hpp"
 #include "mapping.hpp"
 #include "sources.hpp"
 
 namespace {
 
 namespace sd = skewmag::dds;
-
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
+namespace io = skewmag::io;
 
 const char* const kProg = "skewmag-dds-pub";
 
@@ -64,37 +59,6 @@ void usage(std::FILE* to) {
                "  --print-every N       print one line per N samples (default 0: only the summary)\n"
                "writer QoS (defaults match ROS 2's sensor-data and default profiles):\n%s",
                kProg, sd::kQosUsage);
-}
-
-bool parse_double(const char* s, double lo, double hi, double* v) {
-  char* end = nullptr;
-  const double x = std::strtod(s, &end);
-  if (end == s || *end || !std::isfinite(x) || x < lo || x > hi) return false;
-  *v = x;
-  return true;
-}
-
-bool parse_long(const char* s, long lo, long hi, long* v) {
-  char* end = nullptr;
-  errno = 0;
-  const long x = std::strtol(s, &end, 0);
-  if (end == s || *end || errno || x < lo || x > hi) return false;
-  *v = x;
-  return true;
-}
-
-bool parse_addrs(const char* s, std::uint8_t out[3]) {
-  char* end = nullptr;
-  for (int k = 0; k < 3; ++k) {
-    const long v = std::strtol(s, &end, 0);
-    if (end == s || v < 0 || v > 0x7F) return false;
-    out[k] = static_cast<std::uint8_t>(v);
-    if (k < 2) {
-      if (*end != ',') return false;
-      s = end + 1;
-    }
-  }
-  return *end == '\0';
 }
 
 struct Writer {
@@ -166,27 +130,26 @@ int run(int argc, char** argv) {
     long l = 0;
     if (!std::strcmp(a, "--bus")) ++sources, so.kind = sd::SourceKind::Bus, so.bus_path = v;
     else if (!std::strcmp(a, "--replay")) ++sources, so.kind = sd::SourceKind::Replay, so.replay_path = v;
-    else if (!std::strcmp(a, "--mpu9250")) ok = parse_long(v, 0x68, 0x69, &so.mpu9250_addr);
-    else if (!std::strcmp(a, "--addr")) ok = parse_addrs(v, so.addrs);
-    else if (!std::strcmp(a, "--rate")) ok = parse_double(v, 0.1, 200.0, &so.rate_hz);
-    else if (!std::strcmp(a, "--speed")) ok = parse_double(v, 1e-3, 1e4, &so.speed);
-    else if (!std::strcmp(a, "--rate-deg-s")) ok = parse_double(v, -3600.0, 3600.0, &so.table_rate_deg_s);
-    else if (!std::strcmp(a, "--noise")) ok = parse_double(v, 0.0, 100.0, &so.noise_ut);
-    else if (!std::strcmp(a, "--duration")) ok = parse_double(v, 0.0, 1e9, &duration);
-    else if (!std::strcmp(a, "--count")) ok = parse_long(v, 0, 0x7FFFFFFF, &count);
+    else if (!std::strcmp(a, "--mpu9250")) ok = io::parse_long(v, 0x68, 0x69, &so.mpu9250_addr, 0);
+    else if (!std::strcmp(a, "--addr")) ok = io::parse_i2c_addrs(v, so.addrs);
+    else if (!std::strcmp(a, "--rate")) ok = io::parse_double(v, 0.1, 200.0, &so.rate_hz);
+    else if (!std::strcmp(a, "--speed")) ok = io::parse_double(v, 1e-3, 1e4, &so.speed);
+    else if (!std::strcmp(a, "--rate-deg-s")) ok = io::parse_double(v, -3600.0, 3600.0, &so.table_rate_deg_s);
+    else if (!std::strcmp(a, "--noise")) ok = io::parse_double(v, 0.0, 100.0, &so.noise_ut);
+    else if (!std::strcmp(a, "--duration")) ok = io::parse_double(v, 0.0, 1e9, &duration);
+    else if (!std::strcmp(a, "--count")) ok = io::parse_long(v, 0, 0x7FFFFFFF, &count);
     else if (!std::strcmp(a, "--window")) {
-      ok = parse_long(v, SKEWMAG_WINDOW_MIN, SKEWMAG_WINDOW_MAX, &l);
+      ok = io::parse_long(v, SKEWMAG_WINDOW_MIN, SKEWMAG_WINDOW_MAX, &l);
       so.window = static_cast<unsigned>(l);
     } else if (!std::strcmp(a, "--method")) {
-      if (!std::strcmp(v, "correlation")) so.method = SKEWMAG_METHOD_CORRELATION;
-      else if (!std::strcmp(v, "kalman")) so.method = SKEWMAG_METHOD_KALMAN;
-      else if (!std::strcmp(v, "raw")) so.method = SKEWMAG_METHOD_RAW;
-      else ok = false;
+      const io::MethodInfo* m = io::find_method(v);
+      if (m) so.method = m->method;
+      ok = m != nullptr;
     } else if (!std::strcmp(a, "--declination")) {
-      ok = parse_double(v, -180.0, 180.0, &so.declination_deg);
+      ok = io::parse_double(v, -180.0, 180.0, &so.declination_deg);
       so.declination_given = true;
     } else if (!std::strcmp(a, "--calibration")) so.calibration_path = v;
-    else if (!std::strcmp(a, "--domain")) ok = parse_long(v, 0, 232, &domain);
+    else if (!std::strcmp(a, "--domain")) ok = io::parse_long(v, 0, 232, &domain);
     else if (!std::strcmp(a, "--dds-config")) dds_config = v;
     else if (!std::strcmp(a, "--frame-id")) so.frame_id = v;
     else if (!std::strcmp(a, "--mag-topic")) mag.topic_name = v;
@@ -196,11 +159,11 @@ int run(int argc, char** argv) {
       if (!std::strcmp(v, "now")) so.stamp_recorded = false;
       else if (!std::strcmp(v, "recorded")) so.stamp_recorded = true;
       else ok = false;
-    } else if (!std::strcmp(a, "--wait-subscribers")) ok = parse_long(v, 0, 1000, &wait_subscribers);
-    else if (!std::strcmp(a, "--wait-timeout")) ok = parse_double(v, 0.0, 3600.0, &wait_timeout);
-    else if (!std::strcmp(a, "--wait-settle-ms")) ok = parse_long(v, 0, 60000, &wait_settle_ms);
-    else if (!std::strcmp(a, "--linger")) ok = parse_double(v, 0.0, 3600.0, &linger);
-    else if (!std::strcmp(a, "--print-every")) ok = parse_long(v, 0, 0x7FFFFFFF, &print_every);
+    } else if (!std::strcmp(a, "--wait-subscribers")) ok = io::parse_long(v, 0, 1000, &wait_subscribers);
+    else if (!std::strcmp(a, "--wait-timeout")) ok = io::parse_double(v, 0.0, 3600.0, &wait_timeout);
+    else if (!std::strcmp(a, "--wait-settle-ms")) ok = io::parse_long(v, 0, 60000, &wait_settle_ms);
+    else if (!std::strcmp(a, "--linger")) ok = io::parse_double(v, 0.0, 3600.0, &linger);
+    else if (!std::strcmp(a, "--print-every")) ok = io::parse_long(v, 0, 0x7FFFFFFF, &print_every);
     else {
       std::fprintf(stderr, "%s: unknown option '%s'\n", kProg, a);
       usage(stderr);
@@ -248,11 +211,7 @@ int run(int argc, char** argv) {
     return 1;
   }
 
-  struct sigaction sa;
-  std::memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_signal;  // no SA_RESTART: sleeps end early
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  sd::catch_stop_signals();
 
   std::fprintf(stderr, "%s: %s; topics %s %s %s; QoS %s; domain %ld; %s\n", kProg,
                source->description().c_str(), mag.topic_name.c_str(), heading.topic_name.c_str(),
@@ -262,7 +221,7 @@ int run(int argc, char** argv) {
   if (wait_subscribers > 0) {
     const std::int64_t deadline = sd::monotonic_ns() + static_cast<std::int64_t>(wait_timeout * 1e9);
     bool all = false;
-    while (!g_stop && !(all = [&] {
+    while (!sd::stop_requested() && !(all = [&] {
       for (const Writer* w : {&mag, &heading, &diag})
         if (w->enabled() && matched(*w) < static_cast<uint32_t>(wait_subscribers)) return false;
       return true;
@@ -270,7 +229,7 @@ int run(int argc, char** argv) {
       if (sd::monotonic_ns() > deadline) break;
       dds_sleepfor(DDS_MSECS(10));
     }
-    if (!all && !g_stop) {
+    if (!all && !sd::stop_requested()) {
       std::fprintf(stderr, "%s: fewer than %ld subscribers after %.1f s\n", kProg, wait_subscribers, wait_timeout);
       dds_delete(pp);
       return 1;
@@ -278,7 +237,7 @@ int run(int argc, char** argv) {
     // The writer's side of a match comes first; a volatile reader whose side
     // completes later starts at the writer's then-current sample, so give
     // the readers' side time before the first sample.
-    if (!g_stop) dds_sleepfor(DDS_MSECS(wait_settle_ms));
+    if (!sd::stop_requested()) dds_sleepfor(DDS_MSECS(wait_settle_ms));
   }
 
   sd::MessageBuilder builder(source->builder_config());
@@ -286,7 +245,7 @@ int run(int argc, char** argv) {
   unsigned long long n = 0;
   double first_t = 0.0, last_t = 0.0;
   const std::int64_t start_ns = sd::monotonic_ns();
-  while (!g_stop && (count == 0 || n < static_cast<unsigned long long>(count))) {
+  while (!sd::stop_requested() && (count == 0 || n < static_cast<unsigned long long>(count))) {
     const skewmag_status st = source->next(&s);
     if (st == SKEWMAG_ERR_NOT_READY) break;
     if (st != SKEWMAG_OK) {
@@ -324,7 +283,7 @@ int run(int argc, char** argv) {
                "%s: sent %llu samples (mag %llu, heading %llu, diagnostics %llu) in %.3f s (%.0f samples/s), "
                "data time %.3f s, write errors %llu, matched readers %u%s\n",
                kProg, n, mag.sent, heading.sent, diag.sent, elapsed, elapsed > 0 ? static_cast<double>(n) / elapsed : 0.0,
-               n ? last_t - first_t : 0.0, errors, readers, g_stop ? ", stopped by signal" : "");
+               n ? last_t - first_t : 0.0, errors, readers, sd::stop_requested() ? ", stopped by signal" : "");
   dds_delete(pp);
   return rc;
 }

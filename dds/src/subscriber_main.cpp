@@ -1,12 +1,9 @@
 // skewmag-dds-sub: a small consumer of skewmag-dds-pub's topics. Prints or
 // records (CSV) what it receives, and reports sequence gaps and end-to-end
 // latency (acquisition → receipt) in one summary line at the end.
-#include <signal.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -15,13 +12,12 @@
 
 #include "dds/dds.h"
 #include "dds_common.hpp"
+#include "io/cli_values.hpp"
 
 namespace {
 
 namespace sd = skewmag::dds;
-
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
+namespace io = skewmag::io;
 
 const char* const kProg = "skewmag-dds-sub";
 constexpr int kBatch = 64;
@@ -120,14 +116,12 @@ int run(int argc, char** argv) {
       return 2;
     }
     const char* v = argv[++i];
-    char* end = nullptr;
     bool ok = true;
     if (!std::strcmp(a, "--csv")) csv_prefix = v;
-    else if (!std::strcmp(a, "--count")) count = std::strtol(v, &end, 10), ok = *end == 0 && count >= 0;
-    else if (!std::strcmp(a, "--duration")) duration = std::strtod(v, &end), ok = *end == 0 && duration >= 0;
-    else if (!std::strcmp(a, "--idle-timeout"))
-      idle_timeout = std::strtod(v, &end), ok = *end == 0 && idle_timeout >= 0;
-    else if (!std::strcmp(a, "--domain")) domain = std::strtol(v, &end, 10), ok = *end == 0 && domain >= 0 && domain <= 232;
+    else if (!std::strcmp(a, "--count")) ok = io::parse_long(v, 0, 0x7FFFFFFF, &count);
+    else if (!std::strcmp(a, "--duration")) ok = io::parse_double(v, 0.0, 1e9, &duration);
+    else if (!std::strcmp(a, "--idle-timeout")) ok = io::parse_double(v, 0.0, 1e9, &idle_timeout);
+    else if (!std::strcmp(a, "--domain")) ok = io::parse_long(v, 0, 232, &domain);
     else if (!std::strcmp(a, "--dds-config")) dds_config = v;
     else if (!std::strcmp(a, "--mag-topic")) mag.topic_name = v;
     else if (!std::strcmp(a, "--heading-topic")) heading.topic_name = v;
@@ -171,11 +165,7 @@ int run(int argc, char** argv) {
     if (heading.csv) sd::csv_header_imu(heading.csv);
   }
 
-  struct sigaction sa;
-  std::memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  sd::catch_stop_signals();
   std::fprintf(stderr, "%s: topics %s %s %s; QoS %s; domain %ld; %s\n", kProg, mag.topic_name.c_str(),
                heading.topic_name.c_str(), diag.topic_name.c_str(), sd::describe(qos).c_str(), domain, uri.c_str());
 
@@ -190,7 +180,7 @@ int run(int argc, char** argv) {
   void* buf[kBatch];
   dds_sample_info_t info[kBatch];
 
-  while (!g_stop) {
+  while (!sd::stop_requested()) {
     const std::int64_t now = sd::monotonic_ns();
     if (duration > 0 && static_cast<double>(now - start_ns) * 1e-9 >= duration) break;
     if (idle_timeout > 0 && last_rx_ns && static_cast<double>(now - last_rx_ns) * 1e-9 >= idle_timeout) break;
@@ -259,7 +249,7 @@ int run(int argc, char** argv) {
       "heading=%llu latency_us_median=%.1f latency_us_p99=%.1f latency_us_max=%.1f rate_hz=%.0f%s\n",
       kProg, diag.received, first_seq, last_seq, gaps, missing, out_of_order, mag.received, heading.received, median,
       p99, max, span > 0 ? static_cast<double>(diag.received > 0 ? diag.received - 1 : 0) / span : 0.0,
-      g_stop ? " stopped_by_signal=1" : "");
+      sd::stop_requested() ? " stopped_by_signal=1" : "");
   std::fflush(stdout);
   dds_delete(pp);
   return 0;

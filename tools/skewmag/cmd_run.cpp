@@ -3,11 +3,12 @@
 #include <csignal>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 
 #include "command.hpp"
 #include "driver/turntable_field.hpp"
+#include "io/cli_values.hpp"
+#include "io/replay.hpp"
 #include "skewmag/skewmag.h"
 
 namespace {
@@ -38,21 +39,8 @@ void usage(std::FILE* to) {
                "                   simulated field's own for --sim)\n");
 }
 
-bool parse_addrs(const char* s, std::uint8_t out[3]) {
-  char* end = nullptr;
-  for (int k = 0; k < 3; ++k) {
-    const long v = std::strtol(s, &end, 0);
-    if (end == s || v < 0 || v > 0x7F) return false;
-    out[k] = static_cast<std::uint8_t>(v);
-    if (k < 2) {
-      if (*end != ',') return false;
-      s = end + 1;
-    }
-  }
-  return *end == '\0';
-}
-
 int run_run(int argc, char** argv) {
+  namespace io = skewmag::io;
   const char* bus_path = nullptr;
   long mpu = -1;
   bool sim = false, realtime = false;
@@ -63,52 +51,49 @@ int run_run(int argc, char** argv) {
   skewmag_method method = SKEWMAG_METHOD_CORRELATION;
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
-    const bool more = i + 1 < argc;
     if (!std::strcmp(a, "--help") || !std::strcmp(a, "-h")) {
       usage(stdout);
       return 0;
-    } else if (!std::strcmp(a, "--bus") && more) {
-      bus_path = argv[++i];
-    } else if (!std::strcmp(a, "--mpu9250") && more) {
-      mpu = std::strtol(argv[++i], nullptr, 0);
     } else if (!std::strcmp(a, "--sim")) {
       sim = true;
+      continue;
     } else if (!std::strcmp(a, "--realtime")) {
       realtime = true;
-    } else if (!std::strcmp(a, "--duration") && more) {
-      duration = std::strtod(argv[++i], nullptr);
-    } else if (!std::strcmp(a, "--rate") && more) {
-      rate = std::strtod(argv[++i], nullptr);
-    } else if (!std::strcmp(a, "--rate-deg-s") && more) {
-      table_rate = std::strtod(argv[++i], nullptr);
-    } else if (!std::strcmp(a, "--noise") && more) {
-      noise = std::strtod(argv[++i], nullptr);
-    } else if (!std::strcmp(a, "--declination") && more) {
-      declination = std::strtod(argv[++i], nullptr);
-      declination_given = true;
-    } else if (!std::strcmp(a, "--every") && more) {
-      every = std::strtol(argv[++i], nullptr, 10);
-    } else if (!std::strcmp(a, "--addr") && more) {
-      if (!parse_addrs(argv[++i], addrs)) {
-        std::fprintf(stderr, "skewmag run: --addr wants three addresses, e.g. 0x0C,0x0D,0x0E\n");
-        return 2;
-      }
-    } else if (!std::strcmp(a, "--method") && more) {
-      const char* m = argv[++i];
-      if (!std::strcmp(m, "correlation")) method = SKEWMAG_METHOD_CORRELATION;
-      else if (!std::strcmp(m, "kalman")) method = SKEWMAG_METHOD_KALMAN;
-      else if (!std::strcmp(m, "raw")) method = SKEWMAG_METHOD_RAW;
-      else {
-        std::fprintf(stderr, "skewmag run: unknown method '%s'\n", m);
-        return 2;
-      }
-    } else {
-      std::fprintf(stderr, "skewmag run: unexpected argument '%s'\n", a);
+      continue;
+    }
+    if (a[0] != '-' || i + 1 >= argc) {
+      std::fprintf(stderr, "skewmag run: unexpected argument or missing value: '%s'\n", a);
       usage(stderr);
       return 2;
     }
+    const char* v = argv[++i];
+    bool ok = true;
+    if (!std::strcmp(a, "--bus")) bus_path = v;
+    else if (!std::strcmp(a, "--mpu9250")) ok = io::parse_long(v, 0x68, 0x69, &mpu, 0);
+    else if (!std::strcmp(a, "--duration")) ok = io::parse_double(v, 0.0, 1e9, &duration);
+    else if (!std::strcmp(a, "--rate")) ok = io::parse_double(v, 0.1, 200.0, &rate);
+    else if (!std::strcmp(a, "--rate-deg-s")) ok = io::parse_double(v, -3600.0, 3600.0, &table_rate);
+    else if (!std::strcmp(a, "--noise")) ok = io::parse_double(v, 0.0, 100.0, &noise);
+    else if (!std::strcmp(a, "--declination")) {
+      ok = io::parse_double(v, -180.0, 180.0, &declination);
+      declination_given = true;
+    } else if (!std::strcmp(a, "--every")) ok = io::parse_long(v, 1, 0x7FFFFFFF, &every);
+    else if (!std::strcmp(a, "--addr")) ok = io::parse_i2c_addrs(v, addrs);
+    else if (!std::strcmp(a, "--method")) {
+      const io::MethodInfo* m = io::find_method(v);
+      if (m) method = m->method;
+      ok = m != nullptr;
+    } else {
+      std::fprintf(stderr, "skewmag run: unknown option '%s'\n", a);
+      usage(stderr);
+      return 2;
+    }
+    if (!ok) {
+      std::fprintf(stderr, "skewmag run: bad value '%s' for %s\n", v, a);
+      return 2;
+    }
   }
-  if (sim == (bus_path != nullptr) || !(duration >= 0) || every < 1) {
+  if (sim == (bus_path != nullptr)) {
     usage(stderr);
     return 2;
   }
