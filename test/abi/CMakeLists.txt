@@ -12,6 +12,11 @@ target_link_libraries(api_v1_frozen_test PRIVATE ${CMAKE_DL_LIBS} m skewmag_warn
 add_dependencies(api_v1_frozen_test skewmag)
 add_test(NAME abi.api_v1_frozen COMMAND api_v1_frozen_test $<TARGET_SONAME_FILE:skewmag>)
 set_tests_properties(abi.api_v1_frozen PROPERTIES LABELS abi)
+# ... and that copy is still the release's bytes: v1.0/SHA256SUMS holds the
+# sha256 of `git show 7d8c159:include/skewmag/<h>.h` for each header.
+add_test(NAME abi.frozen_headers COMMAND sha256sum --check --quiet SHA256SUMS
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/v1.0)
+set_tests_properties(abi.frozen_headers PROPERTIES LABELS abi)
 
 if(NOT SKEWMAG_ABIDW OR NOT SKEWMAG_ABIDIFF OR NOT Python3_Interpreter_FOUND)
   # Fails rather than vanishing: the baseline check is part of the contract.
