@@ -1,0 +1,352 @@
+// Stage 4, gyroscope aiding: the filter on its own (fed outputs of the
+// earlier stages by hand, so the detector's flag is ours to set) and through
+// the C API (no-gyro path unchanged, configuration, allocation, NaN).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "fusion/gyro_aiding.hpp"
+#include "malloc_counter.hpp"
+#include "skewmag/skewmag.h"
+
+namespace sf = skewmag::fusion;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+constexpr double kDt = 0.01;
+
+double wrap_err(double a, double b) {
+  double d = std::fmod(a - b, 360.0);
+  if (d < -180.0) d += 360.0;
+  if (d >= 180.0) d -= 360.0;
+  return d;
+}
+
+// A turning platform: yaw rate 20°/s·sin(0.2·2π·t) about the vertical.
+double true_rate_dps(double t) { return 20.0 * std::sin(0.4 * kPi * t); }
+
+struct Bench {
+  sf::GyroAiding g;
+  double t = 0.0, yaw = 40.0;
+  double bias_dps;
+  std::mt19937_64 rng{7};
+  std::normal_distribution<double> n{0.0, 1.0};
+
+  explicit Bench(double bias, sf::Settings s = sf::Settings{}) : bias_dps(bias) { g.configure(s); }
+
+  // One step; `disturbed` sets the detector's flag, `offset_deg` is what a
+  // disturbance does to the magnetic heading.
+  skewmag_output step(bool disturbed, double offset_deg, std::uint32_t extra_status = 0) {
+    const double r0 = true_rate_dps(t);
+    t += kDt;
+    const double r1 = true_rate_dps(t);
+    yaw += 0.5 * (r0 + r1) * kDt;
+    skewmag_sample_set in;
+    std::memset(&in, 0, sizeof in);
+    in.struct_size = sizeof in;
+    in.sensor_count = 3;
+    in.t = t;
+    in.has_gyro = 1;
+    in.gyro_rad_s[2] = (r1 + bias_dps + 0.06 * n(rng)) * kDeg;
+    skewmag_output o;
+    std::memset(&o, 0, sizeof o);
+    o.struct_size = sizeof o;
+    o.status = SKEWMAG_OUT_HEADING_VALID | (disturbed ? SKEWMAG_OUT_DISTURBED : 0u) | extra_status;
+    o.heading_source = SKEWMAG_HEADING_FUSION;
+    double z = std::fmod(yaw + offset_deg + 0.5 * n(rng), 360.0);
+    if (z < 0) z += 360.0;
+    o.magnetic_heading_deg = o.heading_deg = z;
+    g.update(in, o);
+    return o;
+  }
+};
+
+}  // namespace
+
+TEST(GyroAiding, EstimatesTheBias) {
+  Bench b(0.8);
+  for (int i = 0; i < 6000; ++i) b.step(false, 0.0);
+  EXPECT_NEAR(b.g.bias_dps(), 0.8, 0.05);
+  EXPECT_LT(b.g.bias_sigma_dps(), 0.05);
+  EXPECT_LT(std::fabs(wrap_err(b.g.heading_deg(), b.yaw)), 0.5);
+}
+
+TEST(GyroAiding, HoldsTheHeadingThroughAFlaggedInterval) {
+  Bench b(0.8);
+  for (int i = 0; i < 6000; ++i) b.step(false, 0.0);
+  const double sigma_before = b.g.heading_sigma_deg();
+  // 60 s of a magnet that turns the magnetic heading by 35°, flagged.
+  double worst = 0.0;
+  skewmag_output o{};
+  for (int i = 0; i < 6000; ++i) {
+    o = b.step(true, 35.0);
+    worst = std::fmax(worst, std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)));
+    ASSERT_EQ(o.heading_source, SKEWMAG_HEADING_GYRO);
+    ASSERT_TRUE(o.status & SKEWMAG_OUT_GYRO_AIDED);
+  }
+  // Residual bias (< 0.05°/s by the test above) over 60 s, plus noise.
+  EXPECT_LT(worst, 3.0);
+  EXPECT_GT(o.heading_sigma_deg, sigma_before);
+  // The reported σ covers the error it accumulated.
+  EXPECT_LT(std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)), 3.0 * o.heading_sigma_deg + 0.5);
+  // Clean again: the magnetometer corrects, the source is the fusion again.
+  o = b.step(false, 0.0);
+  EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_FUSION);
+}
+
+TEST(GyroAiding, WithoutTheFlagTheFilterFollowsTheMagnetometer) {
+  // The contrast to the test above: the same disturbance unflagged pulls the
+  // heading (through the gate's recovery) to the disturbed field.
+  Bench b(0.8);
+  for (int i = 0; i < 6000; ++i) b.step(false, 0.0);
+  skewmag_output o{};
+  bool refused = false;
+  for (int i = 0; i < 3000; ++i) {
+    o = b.step(false, 35.0);
+    if (i < 100 && o.heading_source == SKEWMAG_HEADING_GYRO) refused = true;
+  }
+  EXPECT_TRUE(refused);  // the innovation gate refused the jump at first
+  EXPECT_NEAR(wrap_err(o.magnetic_heading_deg, b.yaw), 35.0, 2.0);  // then recovered to it
+}
+
+TEST(GyroAiding, DipoleHeadingCorrectsWhileDisturbed) {
+  Bench b(0.5);
+  for (int i = 0; i < 3000; ++i) b.step(false, 0.0);
+  // The tracker's compensated heading is trusted through DISTURBED unless it
+  // says it cannot see the source.
+  sf::GyroAiding& g = b.g;
+  skewmag_sample_set in;
+  std::memset(&in, 0, sizeof in);
+  in.struct_size = sizeof in;
+  in.sensor_count = 3;
+  in.has_gyro = 1;
+  in.t = b.t + kDt;
+  skewmag_output o;
+  std::memset(&o, 0, sizeof o);
+  o.status = SKEWMAG_OUT_HEADING_VALID | SKEWMAG_OUT_DISTURBED;
+  o.heading_source = SKEWMAG_HEADING_DIPOLE;
+  o.heading_sigma_deg = 1.0;
+  o.magnetic_heading_deg = g.heading_deg();
+  g.update(in, o);
+  EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_DIPOLE);
+  o.status |= SKEWMAG_OUT_UNOBSERVABLE;
+  in.t += kDt;
+  g.update(in, o);
+  EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_GYRO);
+}
+
+TEST(GyroAiding, VerticalRateIsTiltAware) {
+  // A pure turn about the vertical at 30°/s seen from a platform rolled 25°
+  // and pitched −15°: the body rate is ψ̇ times the body's down vector.
+  const double phi = 25 * kDeg, th = -15 * kDeg, rate = 30.0;
+  const double down[3] = {-std::sin(th), std::sin(phi) * std::cos(th), std::cos(phi) * std::cos(th)};
+  const double accel[3] = {-9.81 * down[0], -9.81 * down[1], -9.81 * down[2]};
+  double w[3];
+  for (int i = 0; i < 3; ++i) w[i] = rate * kDeg * down[i];
+  EXPECT_NEAR(sf::GyroAiding::vertical_rate_dps(w, accel), rate, 1e-9);
+  // A pitch rate alone (about the rolled y axis) does not turn the heading.
+  const double wp[3] = {0.0, 10 * kDeg * std::cos(phi), -10 * kDeg * std::sin(phi)};
+  EXPECT_NEAR(sf::GyroAiding::vertical_rate_dps(wp, accel), 0.0, 1e-9);
+  // Level: the z rate.
+  const double wz[3] = {0.3, -0.2, 0.5};
+  EXPECT_NEAR(sf::GyroAiding::vertical_rate_dps(wz, nullptr), 0.5 / kDeg, 1e-9);
+}
+
+TEST(GyroAiding, NeverStartsFromAFlaggedHeading) {
+  Bench b(0.0);
+  const skewmag_output o = b.step(true, 20.0);
+  EXPECT_FALSE(b.g.running());
+  EXPECT_FALSE(o.status & SKEWMAG_OUT_GYRO_AIDED);
+  EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_FUSION);
+}
+
+// ---- through the C API ------------------------------------------------------
+
+namespace {
+
+skewmag_fusion* make(bool aiding, std::vector<unsigned char>* mem) {
+  skewmag_fusion_config c;
+  skewmag_fusion_config_default(&c);
+  c.gyro_aiding = aiding ? 1u : 0u;
+  size_t size = 0, align = 0;
+  if (skewmag_fusion_size(&c, &size, &align) != SKEWMAG_OK) return nullptr;
+  mem->assign(size + align, 0);
+  void* p = mem->data() + (align - reinterpret_cast<std::uintptr_t>(mem->data()) % align) % align;
+  skewmag_fusion* f = nullptr;
+  return skewmag_fusion_init(&c, p, size, &f) == SKEWMAG_OK ? f : nullptr;
+}
+
+// A level platform turning at `rate` through the Earth's horizontal field,
+// the three sensors in the paper's mounting.
+skewmag_sample_set sample(double t, double yaw_deg, double rate_dps, bool gyro) {
+  double r[3][9];
+  skewmag_mounting_preset_rotations(SKEWMAG_MOUNTING_PAPER, 3, r);
+  const double h = 21.0, v = 43.8, y = yaw_deg * kDeg;
+  const double b[3] = {h * std::cos(y), -h * std::sin(y), v};  // platform FRD
+  skewmag_sample_set s;
+  std::memset(&s, 0, sizeof s);
+  s.struct_size = sizeof s;
+  s.sensor_count = 3;
+  s.t = t;
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 3; ++i)  // sensor frame = Rᵀ·b
+      s.field_ut[k][i] = r[k][0 * 3 + i] * b[0] + r[k][1 * 3 + i] * b[1] + r[k][2 * 3 + i] * b[2] +
+                         0.2 * std::sin(37.0 * t + k + i);
+  s.has_gyro = gyro ? 1u : 0u;
+  s.gyro_rad_s[2] = rate_dps * kDeg;
+  return s;
+}
+
+}  // namespace
+
+TEST(GyroAidingApi, NoGyroPathUnchanged) {
+  std::vector<unsigned char> ma, mb, mc;
+  skewmag_fusion* on = make(true, &ma);
+  skewmag_fusion* off = make(false, &mb);
+  skewmag_fusion* off_with_gyro = make(false, &mc);
+  ASSERT_TRUE(on && off && off_with_gyro);
+  for (int i = 0; i < 500; ++i) {
+    const double t = i * kDt;
+    skewmag_sample_set plain = sample(t, 10.0 + 15.0 * t, 15.0, false);
+    skewmag_sample_set gyro = sample(t, 10.0 + 15.0 * t, 15.0, true);
+    skewmag_output a, b, c;
+    std::memset(&a, 0, sizeof a);
+    std::memset(&b, 0, sizeof b);
+    std::memset(&c, 0, sizeof c);
+    a.struct_size = b.struct_size = c.struct_size = sizeof a;
+    ASSERT_EQ(skewmag_fusion_update(on, &plain, &a), SKEWMAG_OK);
+    ASSERT_EQ(skewmag_fusion_update(off, &plain, &b), SKEWMAG_OK);
+    ASSERT_EQ(skewmag_fusion_update(off_with_gyro, &gyro, &c), SKEWMAG_OK);
+    ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "sample " << i;
+    ASSERT_EQ(std::memcmp(&b, &c, sizeof b), 0) << "sample " << i;
+    ASSERT_FALSE(a.status & SKEWMAG_OUT_GYRO_AIDED);
+  }
+}
+
+TEST(GyroAidingApi, AidedOutputAndLastOutputAgree) {
+  std::vector<unsigned char> m;
+  skewmag_fusion* f = make(true, &m);
+  ASSERT_TRUE(f);
+  skewmag_output o, last;
+  for (int i = 0; i < 300; ++i) {
+    const double t = i * kDt;
+    const skewmag_sample_set s = sample(t, 10.0 + 15.0 * t, 15.0, true);
+    std::memset(&o, 0, sizeof o);
+    o.struct_size = sizeof o;
+    ASSERT_EQ(skewmag_fusion_update(f, &s, &o), SKEWMAG_OK);
+  }
+  EXPECT_TRUE(o.status & SKEWMAG_OUT_GYRO_AIDED);
+  EXPECT_GT(o.heading_sigma_deg, 0.0);
+  EXPECT_LT(o.heading_sigma_deg, 2.0);
+  EXPECT_LT(std::fabs(wrap_err(o.magnetic_heading_deg, 10.0 + 15.0 * 2.99)), 1.0);
+  std::memset(&last, 0, sizeof last);
+  last.struct_size = sizeof last;
+  ASSERT_EQ(skewmag_fusion_last_output(f, &last), SKEWMAG_OK);
+  EXPECT_EQ(std::memcmp(&o, &last, sizeof o), 0);
+}
+
+TEST(GyroAidingApi, ConfigDefaultsAndValidation) {
+  skewmag_fusion_config c;
+  skewmag_fusion_config_default(&c);
+  EXPECT_EQ(c.gyro_aiding, 1u);
+  EXPECT_EQ(c.gyro_noise_dps_rthz, 0.01);
+  EXPECT_EQ(c.gyro_bias_walk_dps_rts, 0.002);
+  EXPECT_EQ(c.gyro_bias_sigma_dps, 1.0);
+  EXPECT_EQ(c.gyro_mag_sigma_deg, 1.0);
+  EXPECT_EQ(skewmag_fusion_config_check(&c), SKEWMAG_OK);
+  auto refused = [](void (*edit)(skewmag_fusion_config&)) {
+    skewmag_fusion_config x;
+    skewmag_fusion_config_default(&x);
+    edit(x);
+    return skewmag_fusion_config_check(&x);
+  };
+  EXPECT_EQ(refused([](skewmag_fusion_config& x) { x.gyro_aiding = 2; }), SKEWMAG_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(refused([](skewmag_fusion_config& x) { x.reserved3 = 1; }), SKEWMAG_ERR_INVALID_ARGUMENT);
+  EXPECT_EQ(refused([](skewmag_fusion_config& x) { x.gyro_noise_dps_rthz = 0.0; }), SKEWMAG_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(refused([](skewmag_fusion_config& x) { x.gyro_bias_walk_dps_rts = -1.0; }),
+            SKEWMAG_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(refused([](skewmag_fusion_config& x) { x.gyro_bias_sigma_dps = 51.0; }), SKEWMAG_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(refused([](skewmag_fusion_config& x) { x.gyro_mag_sigma_deg = 91.0; }), SKEWMAG_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(refused([](skewmag_fusion_config& x) { x.gyro_mag_sigma_deg = NAN; }), SKEWMAG_ERR_NOT_FINITE);
+  // Read back what the handle runs with.
+  std::vector<unsigned char> m;
+  skewmag_fusion* f = make(false, &m);
+  ASSERT_TRUE(f);
+  skewmag_fusion_config back;
+  back.struct_size = sizeof back;
+  ASSERT_EQ(skewmag_fusion_get_config(f, &back), SKEWMAG_OK);
+  EXPECT_EQ(back.gyro_aiding, 0u);
+  EXPECT_EQ(back.gyro_mag_sigma_deg, 1.0);
+  // A sample set with a non-finite rate is refused and changes nothing.
+  skewmag_sample_set s = sample(0.0, 0.0, 0.0, true);
+  s.gyro_rad_s[1] = INFINITY;
+  skewmag_output o;
+  std::memset(&o, 0, sizeof o);
+  o.struct_size = sizeof o;
+  EXPECT_EQ(skewmag_fusion_update(f, &s, &o), SKEWMAG_ERR_NOT_FINITE);
+}
+
+TEST(GyroAidingApi, NeverNaNUnderHostileInput) {
+  std::vector<unsigned char> m;
+  skewmag_fusion* f = make(true, &m);
+  ASSERT_TRUE(f);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  double t = 0.0;
+  for (int i = 0; i < 5000; ++i) {
+    // Time that jumps, stalls and runs back; rates up to 1e6 rad/s.
+    t += (i % 97 == 0) ? -0.5 : (i % 89 == 0) ? 5.0 : (i % 13 == 0) ? 0.0 : kDt;
+    skewmag_sample_set s = sample(t, 360.0 * u(rng), 0.0, true);
+    for (int a = 0; a < 3; ++a) s.gyro_rad_s[a] = std::pow(10.0, 6.0 * std::fabs(u(rng))) * u(rng);
+    if (i % 7 == 0) s.flags[i % 3] = SKEWMAG_SAMPLE_MISSING;
+    skewmag_output o;
+    std::memset(&o, 0, sizeof o);
+    o.struct_size = sizeof o;
+    ASSERT_EQ(skewmag_fusion_update(f, &s, &o), SKEWMAG_OK);
+    ASSERT_TRUE(std::isfinite(o.heading_deg) && std::isfinite(o.magnetic_heading_deg) &&
+                std::isfinite(o.heading_sigma_deg));
+    ASSERT_GE(o.heading_deg, 0.0);
+    ASSERT_LT(o.heading_deg, 360.0);
+    ASSERT_LE(o.heading_sigma_deg, sf::GyroAiding::kMaxSigmaDeg);
+  }
+}
+
+TEST(GyroAidingApi, AidedUpdateNeverAllocates) {
+  std::vector<unsigned char> m;
+  skewmag_fusion* f = make(true, &m);
+  ASSERT_TRUE(f);
+  std::vector<skewmag_sample_set> in;
+  for (int i = 0; i < 2000; ++i) in.push_back(sample(i * kDt, 15.0 * i * kDt, 15.0, true));
+  skewmag_output o;
+  std::memset(&o, 0, sizeof o);
+  o.struct_size = sizeof o;
+  long calls = 0;
+  skewmag_status worst = SKEWMAG_OK;
+  {
+    malloc_counter::Scope heap;
+    for (const skewmag_sample_set& s : in) {
+      const skewmag_status st = skewmag_fusion_update(f, &s, &o);
+      if (st != SKEWMAG_OK) worst = st;
+    }
+    calls = heap.calls();
+  }
+  EXPECT_EQ(worst, SKEWMAG_OK);
+  EXPECT_EQ(calls, 0);
+  EXPECT_TRUE(o.status & SKEWMAG_OUT_GYRO_AIDED);
+}
+
+TEST(GyroAidingApi, CounterSeesAnAllocation) {
+  long calls = 0;
+  {
+    malloc_counter::Scope heap;
+    std::vector<int>* v = new std::vector<int>(10);
+    delete v;
+    calls = heap.calls();
+  }
+  EXPECT_GT(calls, 0);
+}
