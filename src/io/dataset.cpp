@@ -324,22 +324,6 @@ bool geometry_from_log_metadata(const DatasetReader& r, Geometry* g) {
 
 // ---------------------------------------------------------------------------
 
-namespace {
-// Fixed-point text of v with `digits` decimals (to_chars: locale-free, exact
-// and the same on every platform for the same double).
-void put_fixed(std::FILE* f, double v, int digits) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, digits);
-  std::fwrite(buf, 1, static_cast<std::size_t>(r.ptr - buf), f);
-}
-// Shortest text that reads back as the same double (exact round trip).
-void put_exact(std::FILE* f, double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  std::fwrite(buf, 1, static_cast<std::size_t>(r.ptr - buf), f);
-}
-}  // namespace
-
 DatasetWriter::~DatasetWriter() { close(); }
 
 skewmag_status DatasetWriter::open(const char* path) {
@@ -358,6 +342,7 @@ skewmag_status DatasetWriter::open(const char* path) {
 
 void DatasetWriter::open_stream(std::FILE* stream) {
   file_ = stream;
+  rows_.attach(stream);
   owns_file_ = false;
   header_done_ = false;
   io_error_ = false;
@@ -377,38 +362,44 @@ skewmag_status DatasetWriter::write_header(const Columns& c) {
   if (header_done_) return SKEWMAG_ERR_STATE;
   if (c.sensors < 1 || c.sensors > SKEWMAG_MAX_SENSORS) return SKEWMAG_ERR_OUT_OF_RANGE;
   columns_ = c;
-  std::fputs("t", file_);
-  for (int k = 0; k < c.sensors; ++k) std::fprintf(file_, ",m%dx,m%dy,m%dz", k, k, k);
-  if (c.heading_ref) std::fputs(",heading_ref", file_);
-  if (c.gyro) std::fputs(",gx,gy,gz", file_);
-  if (c.accel) std::fputs(",ax,ay,az", file_);
-  if (c.disturbance_ref) std::fputs(",disturbance_ref", file_);
+  char name[16];
+  rows_.text("t");
+  for (int k = 0; k < c.sensors; ++k)
+    for (const char* axis : {"x", "y", "z"}) {
+      std::snprintf(name, sizeof name, "m%d%s", k, axis);
+      rows_.text(name);
+    }
+  if (c.heading_ref) rows_.text("heading_ref");
+  if (c.gyro) rows_.text("gx").text("gy").text("gz");
+  if (c.accel) rows_.text("ax").text("ay").text("az");
+  if (c.disturbance_ref) rows_.text("disturbance_ref");
   if (c.hofl)
-    for (int k = 0; k < c.sensors; ++k) std::fprintf(file_, ",hofl%d", k);
-  if (std::fputc('\n', file_) == EOF) io_error_ = true;
+    for (int k = 0; k < c.sensors; ++k) {
+      std::snprintf(name, sizeof name, "hofl%d", k);
+      rows_.text(name);
+    }
+  rows_.end_row();
   header_done_ = true;
-  return io_error_ ? SKEWMAG_ERR_IO : SKEWMAG_OK;
+  return SKEWMAG_OK;
 }
 
 skewmag_status DatasetWriter::write_row(const Record& r) {
   if (!file_ || !header_done_) return SKEWMAG_ERR_STATE;
   if (r.sensors != columns_.sensors) return SKEWMAG_ERR_SENSOR_COUNT;
   if (!std::isfinite(r.t)) return SKEWMAG_ERR_NOT_FINITE;
-  std::FILE* f = file_;
-  put_exact(f, r.t);
+  rows_.exact(r.t);
   for (int k = 0; k < r.sensors; ++k) {
     const bool missing = (r.flags[k] & SKEWMAG_SAMPLE_MISSING) != 0;
     for (int a = 0; a < 3; ++a) {
-      std::fputc(',', f);
-      if (!missing && std::isfinite(r.field_ut[k][a])) put_exact(f, r.field_ut[k][a]);
+      if (!missing && std::isfinite(r.field_ut[k][a])) rows_.exact(r.field_ut[k][a]);
+      else rows_.empty();
     }
   }
   // digits < 0: exact; else fixed with that many decimals.
-  auto opt = [f](bool has, double v, int digits) {
-    std::fputc(',', f);
-    if (!has || !std::isfinite(v)) return;
-    if (digits < 0) put_exact(f, v);
-    else put_fixed(f, v, digits);
+  auto opt = [this](bool has, double v, int digits) {
+    if (!has || !std::isfinite(v)) rows_.empty();
+    else if (digits < 0) rows_.exact(v);
+    else rows_.fixed(v, digits);
   };
   if (columns_.heading_ref) opt(r.has_heading_ref, r.heading_ref_deg, -1);
   if (columns_.gyro)
@@ -417,14 +408,15 @@ skewmag_status DatasetWriter::write_row(const Record& r) {
     for (int a = 0; a < 3; ++a) opt(r.has_accel, r.accel_m_s2[a], 5);
   if (columns_.disturbance_ref) opt(r.has_disturbance_ref, r.disturbance_ref_ut, 4);
   if (columns_.hofl)
-    for (int k = 0; k < r.sensors; ++k)
-      std::fputs((r.flags[k] & SKEWMAG_SAMPLE_OVERFLOW) ? ",1" : ",0", f);
-  if (std::fputc('\n', f) == EOF) io_error_ = true;
-  return io_error_ ? SKEWMAG_ERR_IO : SKEWMAG_OK;
+    for (int k = 0; k < r.sensors; ++k) rows_.uint((r.flags[k] & SKEWMAG_SAMPLE_OVERFLOW) ? 1 : 0);
+  rows_.end_row();
+  return rows_.failed() ? SKEWMAG_ERR_IO : SKEWMAG_OK;
 }
 
 skewmag_status DatasetWriter::close() {
   if (!file_) return SKEWMAG_OK;
+  if (!rows_.flush()) io_error_ = true;
+  rows_.attach(nullptr);
   if (std::fflush(file_) != 0 || std::ferror(file_)) io_error_ = true;
   if (owns_file_ && std::fclose(file_) != 0) io_error_ = true;
   file_ = nullptr;

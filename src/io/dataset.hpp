@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "io/parse_error.hpp"
+#include "io/row_writer.hpp"
 #include "skewmag/skewmag.h"
 
 namespace skewmag::io {
@@ -136,6 +137,7 @@ class DatasetWriter {
   bool header_done_ = false;
   bool io_error_ = false;
   Columns columns_;
+  RowWriter rows_{nullptr};  // header and rows; metadata goes before, straight to file_
 };
 
 }  // namespace skewmag::io

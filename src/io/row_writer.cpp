@@ -60,6 +60,13 @@ void RowWriter::end_row() {
   row_started_ = false;
 }
 
+void RowWriter::attach(std::FILE* f) {
+  flush();
+  file_ = f;
+  row_started_ = false;
+  failed_ = false;
+}
+
 bool RowWriter::flush() {
   if (len_ > 0 && file_ && !failed_ && std::fwrite(buf_, 1, len_, file_) != len_) failed_ = true;
   len_ = 0;

@@ -21,6 +21,9 @@ class RowWriter {
   RowWriter(const RowWriter&) = delete;
   RowWriter& operator=(const RowWriter&) = delete;
 
+  // Flushes to the current file, then writes to `f` (and clears failed()).
+  void attach(std::FILE* f);
+
   // Fixed point with `decimals` (0..kMaxDecimals, clamped) digits after the point.
   RowWriter& fixed(double v, int decimals);
   // Shortest round-trip text of v.
