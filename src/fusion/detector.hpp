@@ -1,0 +1,69 @@
+// Stage (2) of Fusion::update: evidence that the measured field is not the
+// Earth's alone (issue 9), from what three or more separated, calibrated
+// sensors give beyond the paper's correlation statistic:
+//   norm         | |b̄| − F |                      b̄ the mean calibrated field
+//   dip          | asin(b̄·down/|b̄|) − I |        down from the accelerometer or level
+//   gradient     rms_k |b_k − b̄| (smoothed)      a uniform field's residual
+//   correlation  1 − min ρ_k over moving axes    the paper's joint correlation (Eq. 14)
+// each divided by its tolerance (1 = at tolerance), and the score, the
+// largest of them. Fixed size, allocation-free, never NaN (docs/detection.md).
+#pragma once
+
+#include <cstdint>
+
+#include "fusion/settings.hpp"
+
+namespace skewmag::fusion {
+
+// What the detector reads on one update (all arrays row k < sensors).
+struct DetectorInput {
+  const double (*field_ut)[3] = nullptr;   // calibrated, platform frame, µT
+  std::uint32_t valid_mask = 0;             // rows of field_ut that hold a reading
+  const double* accel = nullptr;            // specific force m/s², platform; null: level
+  const double (*joint_correlation)[3] = nullptr;  // the engine's ρ_k per axis
+  std::uint32_t used_mask = 0;              // sensors the engine weighted
+  std::uint32_t engine_status = 0;          // the engine's SKEWMAG_OUT_* bits
+  const double* direction = nullptr;        // the engine's fused unit direction
+};
+
+struct DetectorResult {
+  double score = 0.0;
+  double evidence[4] = {0, 0, 0, 0};  // SKEWMAG_EVIDENCE_* order
+  std::uint32_t evidence_mask = 0;
+  bool disturbed = false;
+};
+
+class Detector {
+ public:
+  void init(const Settings& s);
+  void reset();
+  void update(const DetectorInput& in, DetectorResult& out);
+
+ private:
+  bool enabled_ = false;
+  bool has_reference_ = false;
+  bool positions_known_ = false;
+  bool correlation_ = false;  // the engine computes ρ (correlation methods)
+  int sensors_ = 0;
+  double reference_ut_ = 0.0;
+  double inclination_deg_ = 0.0;
+  double inv_tol_[4] = {0, 0, 0, 0};
+  double threshold_ = 1.0;
+  double alpha_ = 1.0;       // evidence smoothing, 1/detect_smoothing
+  double alpha_corr_ = 1.0;  // motion gate, 1/window
+  double motion_min_var_ = 0.0;
+
+  // Smoothed signed deviations (their sign persists under a disturbance,
+  // white noise averages out).
+  bool primed_ = false;
+  double norm_dev_ut_ = 0.0;
+  double dip_dev_deg_ = 0.0;
+  double residual_ut_[kMaxSensors][3] = {};
+  bool residual_primed_[kMaxSensors] = {};
+  // Running mean and variance of the fused direction: is the window moving?
+  bool dir_primed_ = false;
+  double dir_mean_[3] = {0, 0, 0};
+  double dir_var_[3] = {0, 0, 0};
+};
+
+}  // namespace skewmag::fusion

@@ -1,0 +1,185 @@
+#include "sim/bench_detection.hpp"
+
+#include <cmath>
+#include <cstring>
+
+#include <Eigen/LU>
+
+#include "io/geometry.hpp"
+#include "sim/scenario.hpp"
+#include "sim/sensor_model.hpp"
+
+namespace skewmag::sim {
+
+namespace {
+constexpr double kRadToDeg = 57.295779513082320876798;
+
+// The best single-magnetometer filters' rule of thumb (issue 9's baseline).
+constexpr double kSingleNormFraction = 0.10;
+constexpr double kSingleDipDeg = 10.0;
+constexpr double kPaperRhoMin = 0.5;
+
+double dip_deg(const Vec3& b, const double* accel) {
+  Vec3 down(0.0, 0.0, 1.0);
+  if (accel) {
+    const Vec3 a(accel[0], accel[1], accel[2]);
+    if (a.norm() > 0.0) down = -a / a.norm();
+  }
+  const double n = b.norm();
+  if (!(n > 0.0)) return 0.0;
+  return std::asin(std::clamp(b.dot(down) / n, -1.0, 1.0)) * kRadToDeg;
+}
+}  // namespace
+
+const char* bench_detector_name(int d) {
+  static const char* const names[kDetectorCount] = {
+      "norm", "dip", "gradient", "correlation", "combined (max)", "combined (rss)",
+      "1-mag norm/dip", "paper rho"};
+  return d >= 0 && d < kDetectorCount ? names[d] : "?";
+}
+
+DetectionBenchOptions::DetectionBenchOptions() { skewmag_fusion_config_default(&config); }
+
+void DetectionCounts::merge(const DetectionCounts& o) {
+  disturbed += o.disturbed;
+  clean += o.clean;
+  for (int d = 0; d < kDetectorCount; ++d) {
+    tp[d] += o.tp[d];
+    fp[d] += o.fp[d];
+  }
+}
+
+skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenchResult* out,
+                                   io::ParseError* err, const std::function<void(double)>& progress) {
+  if (!out) return SKEWMAG_ERR_NULL;
+  if (o.runs < 1) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (!(o.clean_ut >= 0.0) || !(o.disturbed_ut >= o.clean_ut)) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  io::Geometry geometry;
+  skewmag_status st = io::geometry_from_spec(o.geometry.c_str(), 3, &geometry, err);
+  if (st != SKEWMAG_OK) return st;
+  for (const std::string& n : o.scenarios)
+    if (!find_scenario(n)) {
+      if (err) err->set(0, "unknown scenario '%s'", n.c_str());
+      return SKEWMAG_ERR_INVALID_ARGUMENT;
+    }
+
+  DetectionBenchResult result;
+  const double total = static_cast<double>(o.scenarios.size() * static_cast<std::size_t>(o.runs));
+  double done = 0.0;
+  for (const std::string& name : o.scenarios) {
+    DetectionScenarioResult sr;
+    sr.name = name;
+    for (int run = 0; run < o.runs; ++run) {
+      const std::uint64_t seed = o.seed + static_cast<std::uint64_t>(run);
+      SimulationSpec spec;
+      if ((st = make_scenario(name, seed, geometry, &spec)) != SKEWMAG_OK) return st;
+      if (o.duration_s > 0.0) spec.duration_s = o.duration_s;
+
+      skewmag_fusion_config c = o.config;
+      c.struct_size = sizeof c;
+      c.sensor_count = static_cast<uint32_t>(geometry.sensors);
+      for (int k = 0; k < geometry.sensors; ++k) {
+        std::memcpy(c.mounting[k], geometry.rotation[k], sizeof c.mounting[k]);
+        std::memcpy(c.position_m[k], geometry.position_m[k], sizeof c.position_m[k]);
+      }
+      c.reference_field_ut = spec.scene.earth.total_ut;
+      c.reference_inclination_deg = spec.scene.earth.inclination_deg;
+      skewmag_fusion* f = nullptr;
+      if ((st = skewmag_fusion_create(&c, &f)) != SKEWMAG_OK) return st;
+
+      // The same models simulate() draws (same seed and streams), so their
+      // static errors are the calibration a perfect fit would find:
+      // m = G·b + b_static  ⇒  soft_iron = G⁻¹, hard_iron = b_static.
+      Mat3 inv_gain[SKEWMAG_MAX_SENSORS];
+      Vec3 bias[SKEWMAG_MAX_SENSORS];
+      Mat3 mount[SKEWMAG_MAX_SENSORS];
+      for (int k = 0; k < geometry.sensors; ++k) {
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) mount[k](i, j) = geometry.rotation[k][i * 3 + j];
+        inv_gain[k] = Mat3::Identity();
+        bias[k] = Vec3::Zero();
+        if (!o.calibrate) continue;
+        const Ak8963Model model(spec.mag, seed, static_cast<std::uint64_t>(k));
+        inv_gain[k] = model.gain().inverse();
+        bias[k] = model.static_bias();
+        skewmag_calibration cal;
+        skewmag_calibration_default(&cal);
+        for (int i = 0; i < 3; ++i) {
+          cal.hard_iron_ut[i] = bias[k][i];
+          for (int j = 0; j < 3; ++j) cal.soft_iron[i * 3 + j] = inv_gain[k](i, j);
+        }
+        if ((st = skewmag_fusion_set_calibration(f, static_cast<uint32_t>(k), &cal)) != SKEWMAG_OK) {
+          skewmag_fusion_destroy(f);
+          return st;
+        }
+      }
+
+      const double ref_f = spec.scene.earth.total_ut, ref_i = spec.scene.earth.inclination_deg;
+      DetectionCounts counts;
+      std::size_t samples = 0;
+      simulate(spec, seed, [&](const io::Record& r) {
+        skewmag_sample_set s;
+        std::memset(&s, 0, sizeof s);
+        s.struct_size = sizeof s;
+        s.sensor_count = static_cast<uint32_t>(r.sensors);
+        s.t = r.t;
+        for (int k = 0; k < r.sensors; ++k) {
+          std::memcpy(s.field_ut[k], r.field_ut[k], sizeof s.field_ut[k]);
+          s.flags[k] = r.flags[k];
+        }
+        if (r.has_accel) {
+          s.has_accel = 1;
+          std::memcpy(s.accel, r.accel_m_s2, sizeof s.accel);
+        }
+        skewmag_output y;
+        std::memset(&y, 0, sizeof y);
+        y.struct_size = sizeof y;
+        if ((st = skewmag_fusion_update(f, &s, &y)) != SKEWMAG_OK) return false;
+        ++samples;
+        const bool disturbed = r.disturbance_ref_ut > o.disturbed_ut;
+        const bool clean = r.disturbance_ref_ut < o.clean_ut;
+        if (!disturbed && !clean) return true;
+
+        bool flag[kDetectorCount] = {};
+        double rss = 0.0;
+        for (int i = 0; i < SKEWMAG_EVIDENCE_COUNT; ++i) {
+          const bool have = (y.evidence_mask >> i) & 1u;
+          flag[i] = have && y.evidence[i] > c.detect_threshold;
+          if (have) rss += y.evidence[i] * y.evidence[i];
+        }
+        flag[kDetectCombined] = (y.status & SKEWMAG_OUT_DISTURBED) != 0;
+        flag[kDetectRss] = std::sqrt(rss) > c.detect_threshold;
+        // Sensor 0 alone, as a single-magnetometer filter would see it.
+        const Vec3 m0(r.field_ut[0][0], r.field_ut[0][1], r.field_ut[0][2]);
+        const Vec3 b0 = mount[0] * (inv_gain[0] * (m0 - bias[0]));
+        flag[kDetectSingleNormDip] =
+            std::fabs(b0.norm() - ref_f) > kSingleNormFraction * ref_f ||
+            std::fabs(dip_deg(b0, r.has_accel ? r.accel_m_s2 : nullptr) - ref_i) > kSingleDipDeg;
+        // The paper's statistic as it stands: any sensor's ρ low on any axis.
+        if (!(y.status & SKEWMAG_OUT_WINDOW_FILLING))
+          for (int k = 0; k < r.sensors; ++k)
+            for (int a = 0; a < 3; ++a)
+              if ((y.used_mask >> k & 1u) && y.joint_correlation[k][a] < kPaperRhoMin)
+                flag[kDetectPaperRho] = true;
+
+        if (disturbed) ++counts.disturbed;
+        if (clean) ++counts.clean;
+        for (int d = 0; d < kDetectorCount; ++d)
+          if (flag[d]) ++(disturbed ? counts.tp[d] : counts.fp[d]);
+        return true;
+      });
+      skewmag_fusion_destroy(f);
+      if (st != SKEWMAG_OK) return st;
+      sr.samples += samples;
+      sr.counts.merge(counts);
+      result.total.merge(counts);
+      done += 1.0;
+      if (progress) progress(done / total);
+    }
+    result.scenarios.push_back(std::move(sr));
+  }
+  *out = std::move(result);
+  return SKEWMAG_OK;
+}
+
+}  // namespace skewmag::sim
