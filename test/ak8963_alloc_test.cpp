@@ -1,82 +1,15 @@
 // The driver and the acquisition never allocate once their handles exist:
-// every malloc-family call and operator new of this process is counted
+// every heap call of this process is counted (test/malloc_counter.hpp)
 // while they run (bring-up, reads, faults with re-initialisation, self-test,
-// acquisition steps fused into a fusion in caller memory). Under a sanitizer
-// the sanitizer owns malloc, so only operator new is counted there.
+// acquisition steps fused into a fusion in caller memory).
 #include <gtest/gtest.h>
 
-#include <atomic>
+#include <cstdint>
 #include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "malloc_counter.hpp"
 #include "skewmag/skewmag.h"
-
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define DRIVER_ALLOC_SANITIZED 1
-#endif
-#endif
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define DRIVER_ALLOC_SANITIZED 1
-#endif
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_count{0};
-void note() {
-  if (g_counting.load(std::memory_order_relaxed)) g_count.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-#if !defined(DRIVER_ALLOC_SANITIZED) && defined(__GLIBC__)
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void* malloc(size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-void* calloc(size_t n, size_t s) {
-  note();
-  return __libc_calloc(n, s);
-}
-void* realloc(void* p, size_t n) {
-  note();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(size_t a, size_t n) {
-  note();
-  return __libc_memalign(a, n);
-}
-}
-#endif
-
-// The replacement operators pair new with free on purpose.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t n) {
-  note();
-  void* p = std::malloc(n ? n : 1);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  note();
-  return std::malloc(n ? n : 1);
-}
-void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  note();
-  return std::malloc(n ? n : 1);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -86,14 +19,6 @@ struct Field {
     out[1] = -5.0;
     out[2] = 40.0;
   }
-};
-
-struct Counting {
-  Counting() {
-    g_count = 0;
-    g_counting = true;
-  }
-  ~Counting() { g_counting = false; }
 };
 
 TEST(DriverAlloc, NoAllocationAfterTheHandlesExist) {
@@ -138,7 +63,7 @@ TEST(DriverAlloc, NoAllocationAfterTheHandlesExist) {
   long allocations = 0;
   skewmag_status st[8] = {};
   {
-    Counting c;
+    malloc_counter::Scope heap;
     st[0] = skewmag_acquisition_start(acq);
     skewmag_sample_set s;
     s.struct_size = sizeof s;
@@ -159,7 +84,7 @@ TEST(DriverAlloc, NoAllocationAfterTheHandlesExist) {
     st[3] = skewmag_ak8963_read(dev[1], 0, &smp);
     st[4] = skewmag_ak8963_set_mode(dev[2], SKEWMAG_AK8963_MODE_SINGLE);
     st[5] = skewmag_ak8963_read(dev[2], 0, &smp);
-    allocations = g_count.load();
+    allocations = heap.calls();
   }
   EXPECT_EQ(allocations, 0);
   for (int i = 0; i < 6; ++i) EXPECT_EQ(st[i], SKEWMAG_OK) << i;
@@ -174,12 +99,14 @@ namespace {
 TEST(DriverAlloc, CounterSeesAnAllocation) {
   long n = 0;
   {
-    Counting c;
+    malloc_counter::Scope heap;
     int* volatile p = new int(7);
     delete p;
-    n = g_count.load();
+    void* volatile q = std::malloc(8);
+    std::free(q);
+    n = heap.calls();
   }
-  EXPECT_GT(n, 0);
+  EXPECT_EQ(n, 4);  // new, delete, malloc, free
 }
 
 }  // namespace

@@ -1,96 +1,27 @@
-// Allocation-free means proven: malloc, calloc, realloc, free and the C++
-// allocation functions are interposed in this executable and counted while
-// the library initialises into caller memory and fuses. (Not built under the
-// sanitizers, which own malloc themselves.)
+// Allocation-free means proven: every heap call of this process is counted
+// (test/malloc_counter.hpp) while the library initialises into caller memory
+// and fuses.
 #include <gtest/gtest.h>
 
-#include <dlfcn.h>
-
-#include <atomic>
 #include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "malloc_counter.hpp"
 #include "test_support.hpp"
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_calls{0};
-void count() {
-  if (g_counting.load(std::memory_order_relaxed)) g_calls.fetch_add(1, std::memory_order_relaxed);
-}
-using malloc_fn = void* (*)(size_t);
-using calloc_fn = void* (*)(size_t, size_t);
-using realloc_fn = void* (*)(void*, size_t);
-using free_fn = void (*)(void*);
-using aligned_fn = void* (*)(size_t, size_t);
-}  // namespace
-
-extern "C" {
-extern void* __libc_malloc(size_t);
-extern void* __libc_calloc(size_t, size_t);
-extern void* __libc_realloc(void*, size_t);
-extern void __libc_free(void*);
-extern void* __libc_memalign(size_t, size_t);
-
-void* malloc(size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-void* calloc(size_t a, size_t b) {
-  count();
-  return __libc_calloc(a, b);
-}
-void* realloc(void* p, size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-void free(void* p) {
-  if (p) count();
-  __libc_free(p);
-}
-void* aligned_alloc(size_t a, size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-}
-
-void* operator new(size_t n) {
-  count();
-  if (void* p = __libc_malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept {
-  if (p) count();
-  __libc_free(p);
-}
-void operator delete[](void* p) noexcept { operator delete(p); }
-void operator delete(void* p, size_t) noexcept { operator delete(p); }
-void operator delete[](void* p, size_t) noexcept { operator delete(p); }
 
 namespace {
 
 using namespace testsupport;
 
-struct Counting {
-  Counting() {
-    g_calls = 0;
-    g_counting = true;
-  }
-  ~Counting() { g_counting = false; }
-  long calls() const { return g_calls.load(); }
-};
-
 TEST(Alloc, InterpositionWorks) {
   // The guard itself: a test that cannot fail proves nothing.
   long seen;
   {
-    Counting c;
-    void* p = std::malloc(16);
+    malloc_counter::Scope heap;
+    void* volatile p = std::malloc(16);
     std::free(p);
     std::vector<int> v(10);
-    seen = c.calls();
+    seen = heap.calls();
   }
   EXPECT_GE(seen, 3);
 }
@@ -110,7 +41,7 @@ TEST_P(AllocFree, InitAndUpdatesNeverAllocate) {
   unsigned char* base = memory.data();
   while (reinterpret_cast<uintptr_t>(base) % align) ++base;
 
-  Counting counting;
+  malloc_counter::Scope heap;
   skewmag_fusion* f = nullptr;
   ASSERT_EQ(skewmag_fusion_init(&c, base, size, &f), SKEWMAG_OK);
   skewmag_calibration cal;
@@ -130,7 +61,7 @@ TEST_P(AllocFree, InitAndUpdatesNeverAllocate) {
   skewmag_sample_set bad = sets[0];
   bad.t = NAN;
   ASSERT_EQ(skewmag_fusion_update(f, &bad, nullptr), SKEWMAG_ERR_NOT_FINITE);
-  EXPECT_EQ(counting.calls(), 0);
+  EXPECT_EQ(heap.calls(), 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -143,11 +74,11 @@ TEST(Alloc, CreateAllocatesExactlyOnce) {
   skewmag_fusion_config c = config(3, 50, SKEWMAG_METHOD_CORRELATION);
   long calls;
   {
-    Counting counting;
+    malloc_counter::Scope heap;
     skewmag_fusion* f = nullptr;
     ASSERT_EQ(skewmag_fusion_create(&c, &f), SKEWMAG_OK);
     skewmag_fusion_destroy(f);
-    calls = counting.calls();
+    calls = heap.calls();
   }
   EXPECT_EQ(calls, 2);  // one aligned_alloc, one free
 }

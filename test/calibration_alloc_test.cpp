@@ -1,101 +1,18 @@
 // The streaming fit is allocation-free: init into caller memory, adding
 // samples, solving, reading results and applying them to a fusion make no
-// heap call. malloc & co. and operator new are interposed in this
-// executable and counted. Under a sanitizer (which owns malloc) the check
-// is skipped.
+// heap call; every heap call of this process is counted
+// (test/malloc_counter.hpp).
 #include <gtest/gtest.h>
 
-#include <atomic>
+#include <cstdint>
 #include <cstdlib>
-#include <new>
 #include <vector>
 
 #include "calibration_sim_fixture.hpp"
+#include "malloc_counter.hpp"
 #include "skewmag/calibration.h"
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define SKEWMAG_CALIB_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define SKEWMAG_CALIB_SANITIZED 1
-#endif
-#endif
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_calls{0};
-[[maybe_unused]] void count() {
-  if (g_counting.load(std::memory_order_relaxed)) g_calls.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-#ifndef SKEWMAG_CALIB_SANITIZED
-extern "C" {
-extern void* __libc_malloc(size_t);
-extern void* __libc_calloc(size_t, size_t);
-extern void* __libc_realloc(void*, size_t);
-extern void __libc_free(void*);
-extern void* __libc_memalign(size_t, size_t);
-
-void* malloc(size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-void* calloc(size_t a, size_t b) {
-  count();
-  return __libc_calloc(a, b);
-}
-void* realloc(void* p, size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-void free(void* p) {
-  if (p) count();
-  __libc_free(p);
-}
-void* aligned_alloc(size_t a, size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** out, size_t a, size_t n) {
-  count();
-  *out = __libc_memalign(a, n);
-  return *out ? 0 : 12;
-}
-}
-
-void* operator new(size_t n) {
-  count();
-  if (void* p = __libc_malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](size_t n) {
-  count();
-  if (void* p = __libc_malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  if (p) count();
-  __libc_free(p);
-}
-void operator delete[](void* p) noexcept {
-  if (p) count();
-  __libc_free(p);
-}
-void operator delete(void* p, size_t) noexcept {
-  if (p) count();
-  __libc_free(p);
-}
-void operator delete[](void* p, size_t) noexcept {
-  if (p) count();
-  __libc_free(p);
-}
-#endif
-
 TEST(CalibrationAlloc, StreamingFitNeverTouchesTheHeap) {
-#ifdef SKEWMAG_CALIB_SANITIZED
-  GTEST_SKIP() << "malloc belongs to the sanitizer in this build";
-#else
   // Everything that may allocate happens before counting starts.
   for (const skewmag_alignment_mode mode : {SKEWMAG_ALIGNMENT_MEAN_OF_OTHERS, SKEWMAG_ALIGNMENT_REFERENCE}) {
     skewmag_calibration_fit_config c;
@@ -122,8 +39,7 @@ TEST(CalibrationAlloc, StreamingFitNeverTouchesTheHeap) {
     skewmag_calibration_fit_result r{};
     r.struct_size = sizeof r;
 
-    g_calls = 0;
-    g_counting = true;
+    malloc_counter::Scope heap;
     skewmag_calibration_fit* fit = nullptr;
     const skewmag_status init = skewmag_calibration_fit_init(&c, mem, size, &fit);
     skewmag_status added = SKEWMAG_OK;
@@ -136,9 +52,9 @@ TEST(CalibrationAlloc, StreamingFitNeverTouchesTheHeap) {
     const skewmag_status got = skewmag_calibration_fit_get_result(fit, 2, &r);
     const skewmag_status applied = skewmag_calibration_fit_apply(fit, fusion);
     const char* message = skewmag_calibration_fit_message(fit);
-    g_counting = false;
+    heap.stop();
 
-    EXPECT_EQ(g_calls.load(), 0) << "heap calls during the streaming fit";
+    EXPECT_EQ(heap.calls(), 0) << "heap calls during the streaming fit";
     EXPECT_EQ(init, SKEWMAG_OK);
     EXPECT_EQ(added, SKEWMAG_OK);
     EXPECT_EQ(solved, SKEWMAG_OK) << message;
@@ -147,11 +63,9 @@ TEST(CalibrationAlloc, StreamingFitNeverTouchesTheHeap) {
     skewmag_fusion_destroy(fusion);
   }
   // The counter does count (the test can fail).
-  g_calls = 0;
-  g_counting = true;
+  malloc_counter::Scope heap;
   void* volatile p = std::malloc(16);
   std::free(p);
-  g_counting = false;
-  EXPECT_EQ(g_calls.load(), 2);
-#endif
+  heap.stop();
+  EXPECT_EQ(heap.calls(), 2);
 }

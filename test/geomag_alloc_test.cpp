@@ -1,82 +1,16 @@
 // skewmag_geomag_evaluate (and parsing COF text) never allocate: every
-// malloc family call and operator new of this process is counted while they
-// run. Under ASan/TSan the sanitizer owns malloc, so only operator new is
-// counted there.
+// heap call of this process is counted (test/malloc_counter.hpp) while they
+// run.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <new>
 #include <string>
 
+#include "malloc_counter.hpp"
 #include "skewmag/geomag.h"
-
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define GEOMAG_SANITIZED 1
-#endif
-#endif
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define GEOMAG_SANITIZED 1
-#endif
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-void note() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-#if !defined(GEOMAG_SANITIZED) && defined(__GLIBC__)
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void* malloc(size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-void* calloc(size_t n, size_t s) {
-  note();
-  return __libc_calloc(n, s);
-}
-void* realloc(void* p, size_t n) {
-  note();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(size_t a, size_t n) {
-  note();
-  return __libc_memalign(a, n);
-}
-}
-#define GEOMAG_COUNTS_MALLOC 1
-static void* raw_malloc(size_t n) { return __libc_malloc(n); }
-#else
-static void* raw_malloc(size_t n) { return std::malloc(n); }
-#endif
-
-// Replacements of the global operators pair malloc with free by design.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t n) {
-  note();
-  if (void* p = raw_malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  note();
-  if (void* p = raw_malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -94,18 +28,14 @@ std::string synthetic_cof() {
 }
 
 TEST(GeomagAlloc, CounterWorks) {
-  g_allocations = 0;
-  g_counting = true;
-  void* p = std::malloc(16);
-  int* q = new int(3);
-  g_counting = false;
+  malloc_counter::Scope heap;
+  void* volatile p = std::malloc(16);
+  int* volatile q = new int(3);
+  heap.stop();
   std::free(p);
   delete q;
-#ifdef GEOMAG_COUNTS_MALLOC
-  EXPECT_EQ(g_allocations.load(), 2);
-#else
-  EXPECT_EQ(g_allocations.load(), 1);
-#endif
+  EXPECT_EQ(heap.allocations(), 2);
+  EXPECT_EQ(heap.frees(), 0);
 }
 
 TEST(GeomagAlloc, ParseAndEvaluateAllocateNothing) {
@@ -127,8 +57,7 @@ TEST(GeomagAlloc, ParseAndEvaluateAllocateNothing) {
 
   int failures = 0;
   double sum = 0;
-  g_allocations = 0;
-  g_counting = true;
+  malloc_counter::Scope heap;
   if (skewmag_geomag_model_init_text(text.data(), text.size(), memory, size, &model, &err) != SKEWMAG_OK)
     ++failures;
   for (int i = 0; i <= 36 && model; ++i)
@@ -145,11 +74,11 @@ TEST(GeomagAlloc, ParseAndEvaluateAllocateNothing) {
   skewmag_geomag_model* other = nullptr;
   if (skewmag_geomag_model_init_text(bad.data(), bad.size(), memory, size, &other, &err) != SKEWMAG_ERR_PARSE)
     ++failures;
-  g_counting = false;
+  heap.stop();
 
   EXPECT_EQ(failures, 0) << err.message;
   EXPECT_TRUE(std::isfinite(sum));
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(heap.calls(), 0);
 }
 
 }  // namespace
