@@ -51,6 +51,8 @@ def cut_back(tree, old_sizes):
         old = old_sizes[name]
         appended = [m for m in decl.findall('data-member')
                     if int(m.get('layout-offset-in-bits', '0')) >= old]
+        if not appended:
+            continue  # grown by a change inside: leave it to abidiff, size and all
         for m in appended:
             decl.remove(m)
         decl.set('size-in-bits', str(old))
