@@ -42,6 +42,8 @@ const MethodInfo kMethods[] = {
     {"kalman", SKEWMAG_METHOD_KALMAN, "linear Kalman filter over all sensors' normalised axes"},
     {"correlation", SKEWMAG_METHOD_CORRELATION,
      "the paper's correlation-weighted fusion (Eq. 7, 11-15), window --window"},
+    {"dipole", SKEWMAG_METHOD_DIPOLE,
+     "heading and a near dipole estimated together from the sensors' gradient (docs/compensation.md)"},
 };
 }  // namespace
 
@@ -67,12 +69,24 @@ skewmag_status Replayer::init(const ReplayOptions& o, int sensors) {
   c.sensor_count = static_cast<uint32_t>(sensors);
   c.window = o.window;
   c.declination_deg = o.declination_deg;
-  for (int k = 0; k < sensors; ++k) std::memcpy(c.mounting[k], o.geometry.rotation[k], sizeof c.mounting[k]);
+  for (int k = 0; k < sensors; ++k) {
+    std::memcpy(c.mounting[k], o.geometry.rotation[k], sizeof c.mounting[k]);
+    std::memcpy(c.position_m[k], o.geometry.position_m[k], sizeof c.position_m[k]);
+  }
+  c.reference_field_ut = o.reference_field_ut;
+  c.reference_inclination_deg = o.reference_inclination_deg;
   skewmag_fusion* f = nullptr;
   message_[0] = '\0';
   skewmag_status st = skewmag_fusion_create(&c, &f);
   if (st != SKEWMAG_OK) return st;
-  if (o.calibration_file) {
+  for (int k = 0; o.calibrations && k < sensors; ++k) {
+    st = skewmag_fusion_set_calibration(f, static_cast<uint32_t>(k), &o.calibrations[k]);
+    if (st != SKEWMAG_OK) {
+      skewmag_fusion_destroy(f);
+      return st;
+    }
+  }
+  if (!o.calibrations && o.calibration_file) {
     st = skewmag_fusion_load_calibration_file(f, o.calibration_file, message_, sizeof message_);
     if (st != SKEWMAG_OK) {
       skewmag_fusion_destroy(f);
@@ -82,6 +96,7 @@ skewmag_status Replayer::init(const ReplayOptions& o, int sensors) {
   skewmag_fusion_destroy(fusion_);
   fusion_ = f;
   use_accel_ = o.use_accel;
+  use_gyro_ = o.use_gyro;
   sensors_ = sensors;
   stats_ = HeadingErrorStats{};
   return SKEWMAG_OK;
@@ -102,6 +117,10 @@ skewmag_status Replayer::step(const Record& r, skewmag_output* out) {
   if (use_accel_ && r.has_accel) {
     s.has_accel = 1;
     std::memcpy(s.accel, r.accel_m_s2, sizeof s.accel);
+  }
+  if (use_gyro_ && r.has_gyro) {
+    s.has_gyro = 1;
+    std::memcpy(s.gyro_rad_s, r.gyro_rad_s, sizeof s.gyro_rad_s);
   }
   skewmag_output o;
   std::memset(&o, 0, sizeof o);

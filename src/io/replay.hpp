@@ -44,7 +44,14 @@ struct ReplayOptions {
   Geometry geometry;                // rotations used as the fusion's mounting
   double declination_deg = 0.0;
   bool use_accel = true;            // pass ax,ay,az for tilt compensation
+  bool use_gyro = false;            // pass gx,gy,gz (gyroscope aiding, docs/gyro.md)
+  // The undisturbed field for the detector (skewmag_fusion_config's
+  // reference_field_ut / reference_inclination_deg; 0 = unknown).
+  double reference_field_ut = 0.0;
+  double reference_inclination_deg = 0.0;
   const char* calibration_file = nullptr;  // a calibration file to apply (docs/calibration.md)
+  // Or one calibration per sensor (sensors entries), applied instead of the file.
+  const skewmag_calibration* calibrations = nullptr;
 };
 
 class Replayer {
@@ -66,6 +73,7 @@ class Replayer {
  private:
   skewmag_fusion* fusion_ = nullptr;
   bool use_accel_ = true;
+  bool use_gyro_ = false;
   int sensors_ = 0;
   HeadingErrorStats stats_;
   char message_[256] = "";

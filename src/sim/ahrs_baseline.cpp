@@ -64,11 +64,13 @@ double AhrsBaseline::update(double t, double rate_dps, double mag_deg, bool mag_
 }
 
 skewmag_status run_ahrs_baseline(const std::vector<io::Record>& records, const io::Geometry& geometry,
-                                 const AhrsBaselineParams& p, io::HeadingErrorStats* stats) {
+                                 const skewmag_calibration* calibrations, const AhrsBaselineParams& p,
+                                 io::HeadingErrorStats* stats) {
   if (!stats) return SKEWMAG_ERR_NULL;
   io::ReplayOptions ro;
   ro.method = SKEWMAG_METHOD_RAW;
   ro.geometry = geometry;
+  ro.calibrations = calibrations;
   io::Replayer rp;
   skewmag_status st = rp.init(ro, geometry.sensors);
   if (st != SKEWMAG_OK) return st;

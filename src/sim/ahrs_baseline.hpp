@@ -57,8 +57,10 @@ class AhrsBaseline {
 // Replays records through the library's single-sensor heading (METHOD_RAW,
 // sensor 0, tilt-compensated with the accelerometer) and the baseline filter
 // fed by the records' gyro; heading errors against heading_ref go into
-// *stats. ERR_INVALID_ARGUMENT when a record has no gyro.
+// *stats. `calibrations` (null: none) as io::ReplayOptions::calibrations.
+// ERR_INVALID_ARGUMENT when a record has no gyro.
 skewmag_status run_ahrs_baseline(const std::vector<io::Record>& records, const io::Geometry& geometry,
-                                 const AhrsBaselineParams& p, io::HeadingErrorStats* stats);
+                                 const skewmag_calibration* calibrations, const AhrsBaselineParams& p,
+                                 io::HeadingErrorStats* stats);
 
 }  // namespace skewmag::sim

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/LU>
+
 #include "sim/rng.hpp"
 
 namespace skewmag::sim {
@@ -43,6 +45,10 @@ const std::vector<ScenarioInfo>& scenarios() {
        "robot loops a 16 m corridor at 0.5 m/s, 0.30 m above a floor of rebar dipoles (0.5 m grid, "
        "sigma 0.4 A m^2) and wall dipoles (every 3 m, sigma 3 A m^2)",
        150.0, true},
+      {"magnet-left",
+       "turntable; at 30 s a 10 mm NdFeB cube (1.03 A m^2) is put down 0.25 m from p and left there "
+       "for 60 s, then taken away (longer than any AHRS's magnetic-rejection timeout)",
+       128.0, true},
       {"static", "platform at rest, Earth's field only (for Allan deviation)", 1800.0, false},
   };
   return list;
@@ -77,6 +83,18 @@ skewmag_status make_scenario(const std::string& name, std::uint64_t seed, const 
     d.moment_am2 = Vec3(ndfeb_moment_am2(1e-6), 0.0, 0.0);
     d.speed_m_s = 0.5;
     d.dwell_s = 3.0;
+    s.scene.moving.push_back(d);
+  } else if (name == "magnet-left") {
+    // Brought in from 3 m north-west within 3 s, left 0.25 m north-west of p
+    // (1 cm below the sensors, moment east) for 60 s, carried away again.
+    MovingDipole d;
+    const double c = std::cos(-45 * kDeg), sn = std::sin(-45 * kDeg);
+    d.from_m = Vec3(3.0 * c, 3.0 * sn, 0.01);
+    d.to_m = Vec3(0.25 * c, 0.25 * sn, 0.01);
+    d.moment_am2 = Vec3(0.0, ndfeb_moment_am2(1e-6), 0.0);
+    d.speed_m_s = 1.0;
+    d.dwell_s = 60.0;
+    d.start_s = 30.0 - 2.75;  // 2.75 m at 1 m/s: arrives at 30 s
     s.scene.moving.push_back(d);
   } else if (name == "ferromagnetic") {
     // A 2 L steel block (≈ 16 kg) slid in from the west at 0.2 m/s, 10 s at
@@ -164,6 +182,18 @@ void simulate(const SimulationSpec& spec, std::uint64_t seed, const RecordSink& 
     }
     if (!sink(r)) return;
   }
+}
+
+skewmag_calibration exact_calibration(const SimulationSpec& spec, std::uint64_t seed, int sensor) {
+  const Ak8963Model model(spec.mag, seed, static_cast<std::uint64_t>(sensor));
+  const Mat3 inv_gain = model.gain().inverse();
+  skewmag_calibration cal;
+  skewmag_calibration_default(&cal);
+  for (int i = 0; i < 3; ++i) {
+    cal.hard_iron_ut[i] = model.static_bias()[i];
+    for (int j = 0; j < 3; ++j) cal.soft_iron[i * 3 + j] = inv_gain(i, j);
+  }
+  return cal;
 }
 
 skewmag_status simulate_to_file(const SimulationSpec& spec, std::uint64_t seed,

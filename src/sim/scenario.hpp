@@ -50,6 +50,12 @@ skewmag_status make_scenario(const std::string& name, std::uint64_t seed, const 
 using RecordSink = std::function<bool(const io::Record&)>;
 void simulate(const SimulationSpec& spec, std::uint64_t seed, const RecordSink& sink);
 
+// The calibration a perfect fit would find for sensor k of simulate(spec,
+// seed): the static part of its error model (m = G·b + b_static, so
+// soft_iron = G⁻¹ and hard_iron = b_static). What remains is the dynamic
+// bias and the noise.
+skewmag_calibration exact_calibration(const SimulationSpec& spec, std::uint64_t seed, int sensor);
+
 // Simulates straight to a dataset file with metadata lines (scenario, seed,
 // geometry, Earth field). ERR_IO when the file cannot be written.
 skewmag_status simulate_to_file(const SimulationSpec& spec, std::uint64_t seed,
