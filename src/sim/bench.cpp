@@ -10,6 +10,8 @@ const std::vector<BenchMethod>& bench_methods() {
       {"Kalman Filter", SKEWMAG_METHOD_KALMAN, SKEWMAG_WINDOW_PAPER_LONG, 12.28, 36.65},
       {"Proposed [lambda=10]", SKEWMAG_METHOD_CORRELATION, SKEWMAG_WINDOW_PAPER_SHORT, 11.92, 18.60},
       {"Proposed [lambda=50]", SKEWMAG_METHOD_CORRELATION, SKEWMAG_WINDOW_PAPER_LONG, 10.37, 12.74},
+      // Beyond the paper (issue 10): not in Table II, so no paper figures.
+      {"Dipole tracker", SKEWMAG_METHOD_DIPOLE, SKEWMAG_WINDOW_PAPER_LONG, NAN, NAN},
   };
   return m;
 }
@@ -71,6 +73,8 @@ skewmag_status run_accuracy_bench(const BenchOptions& o, BenchResult* out, io::P
         ro.method = methods[m].method;
         ro.window = methods[m].window;
         ro.geometry = geometry;
+        ro.reference_field_ut = spec.scene.earth.total_ut;
+        ro.reference_inclination_deg = spec.scene.earth.inclination_deg;
         io::Replayer rp;
         if ((st = rp.init(ro, geometry.sensors)) != SKEWMAG_OK) return st;
         for (const io::Record& rec : records)
