@@ -11,10 +11,12 @@ constexpr double kRadToDeg = 57.295779513082320876798;
 
 // The correlation evidence needs a window in which the field direction
 // moved: on a still platform ρ correlates noise with noise and is
-// meaningless (the paper's weights are then arbitrary, not wrong). A fused
-// direction component whose standard deviation over the window is below
-// this (≈ 3° of rotation) gives no correlation evidence.
-constexpr double kMotionMinStd = 0.05;
+// meaningless (the paper's weights are then arbitrary, not wrong). The gate:
+// the fused direction's variance over about a window (std >= kMotionMinStd,
+// ≈ 2° of rotation; the normalised noise of one sensor is ≈ 0.006) and over
+// the last quarter window (std >= kMotionMinStd/4), so that it closes soon
+// after the platform stops instead of when the long average forgets.
+constexpr double kMotionMinStd = 0.03;
 
 double ema(double prev, double x, double alpha) { return prev + alpha * (x - prev); }
 double finite_or_zero(double v) { return std::isfinite(v) ? v : 0.0; }
@@ -35,6 +37,7 @@ void Detector::init(const Settings& s) {
   threshold_ = s.detect_threshold;
   alpha_ = 1.0 / static_cast<double>(s.detect_smoothing);
   alpha_corr_ = 1.0 / static_cast<double>(s.window);
+  alpha_recent_ = s.window >= 4 ? 4.0 / static_cast<double>(s.window) : 1.0;
   motion_min_var_ = kMotionMinStd * kMotionMinStd;
   reset();
 }
@@ -47,7 +50,7 @@ void Detector::reset() {
     for (int a = 0; a < 3; ++a) residual_ut_[k][a] = 0.0;
   }
   dir_primed_ = false;
-  for (int a = 0; a < 3; ++a) dir_mean_[a] = dir_var_[a] = 0.0;
+  for (int a = 0; a < 3; ++a) dir_mean_[a] = dir_var_[a] = dir_recent_mean_[a] = dir_recent_var_[a] = 0.0;
 }
 
 void Detector::update(const DetectorInput& in, DetectorResult& out) {
@@ -125,12 +128,15 @@ void Detector::update(const DetectorInput& in, DetectorResult& out) {
     for (int a = 0; a < 3; ++a) {
       const double d = finite_or_zero(in.direction[a]);
       if (!dir_primed_) {
-        dir_mean_[a] = d;
-        dir_var_[a] = 0.0;
+        dir_mean_[a] = dir_recent_mean_[a] = d;
+        dir_var_[a] = dir_recent_var_[a] = 0.0;
       } else {
         const double delta = d - dir_mean_[a];
         dir_mean_[a] += alpha_corr_ * delta;
         dir_var_[a] = (1.0 - alpha_corr_) * (dir_var_[a] + alpha_corr_ * delta * delta);
+        const double dr = d - dir_recent_mean_[a];
+        dir_recent_mean_[a] += alpha_recent_ * dr;
+        dir_recent_var_[a] = (1.0 - alpha_recent_) * (dir_recent_var_[a] + alpha_recent_ * dr * dr);
       }
     }
     dir_primed_ = true;
@@ -141,7 +147,7 @@ void Detector::update(const DetectorInput& in, DetectorResult& out) {
       double worst = -1.0;
       for (int a = 0; a < 3; ++a) {
         if (in.engine_status & (SKEWMAG_OUT_AXIS_QUIET_X << a)) continue;
-        if (!(dir_var_[a] >= motion_min_var_)) continue;
+        if (!(dir_var_[a] >= motion_min_var_) || !(dir_recent_var_[a] >= motion_min_var_ / 16.0)) continue;
         double lowest = 1.0;
         for (int k = 0; k < sensors_; ++k)
           if (in.used_mask & (1u << k)) {

@@ -50,7 +50,8 @@ class Detector {
   double inv_tol_[4] = {0, 0, 0, 0};
   double threshold_ = 1.0;
   double alpha_ = 1.0;       // evidence smoothing, 1/detect_smoothing
-  double alpha_corr_ = 1.0;  // motion gate, 1/window
+  double alpha_corr_ = 1.0;    // motion gate over a window, 1/window
+  double alpha_recent_ = 1.0;  // ... and over its last quarter, 4/window
   double motion_min_var_ = 0.0;
 
   // Smoothed signed deviations (their sign persists under a disturbance,
@@ -64,6 +65,8 @@ class Detector {
   bool dir_primed_ = false;
   double dir_mean_[3] = {0, 0, 0};
   double dir_var_[3] = {0, 0, 0};
+  double dir_recent_mean_[3] = {0, 0, 0};
+  double dir_recent_var_[3] = {0, 0, 0};
 };
 
 }  // namespace skewmag::fusion

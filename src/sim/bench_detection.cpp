@@ -1,5 +1,6 @@
 #include "sim/bench_detection.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -33,7 +34,7 @@ double dip_deg(const Vec3& b, const double* accel) {
 
 const char* bench_detector_name(int d) {
   static const char* const names[kDetectorCount] = {
-      "norm", "dip", "gradient", "correlation", "combined (max)", "combined (rss)",
+      "norm", "dip", "gradient", "correlation", "combined (max)", "combined (rss)", "max(nd-rss,g,c)",
       "1-mag norm/dip", "paper rho"};
   return d >= 0 && d < kDetectorCount ? names[d] : "?";
 }
@@ -149,6 +150,11 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
         }
         flag[kDetectCombined] = (y.status & SKEWMAG_OUT_DISTURBED) != 0;
         flag[kDetectRss] = std::sqrt(rss) > c.detect_threshold;
+        {
+          const double nd = std::hypot(y.evidence[SKEWMAG_EVIDENCE_NORM], y.evidence[SKEWMAG_EVIDENCE_DIP]);
+          const double g = y.evidence[SKEWMAG_EVIDENCE_GRADIENT], k = y.evidence[SKEWMAG_EVIDENCE_CORRELATION];
+          flag[kDetectCone] = std::max(nd, std::max(g, k)) > c.detect_threshold;
+        }
         // Sensor 0 alone, as a single-magnetometer filter would see it.
         const Vec3 m0(r.field_ut[0][0], r.field_ut[0][1], r.field_ut[0][2]);
         const Vec3 b0 = mount[0] * (inv_gain[0] * (m0 - bias[0]));

@@ -22,6 +22,7 @@ enum BenchDetector : int {
   kDetectCorrelation,
   kDetectCombined,        // the library's SKEWMAG_OUT_DISTURBED
   kDetectRss,             // root-sum-square of the available evidence instead of the max
+  kDetectCone,            // max(rss(norm, dip), gradient, correlation)
   kDetectSingleNormDip,   // baseline: sensor 0 alone, norm off > 10 % or dip off > 10°
   kDetectPaperRho,        // baseline: the paper's ρ alone, min over sensors and axes < 0.5, ungated
   kDetectorCount

@@ -1,0 +1,313 @@
+// The disturbance detector (stage 2, docs/detection.md) through the C API:
+// each evidence answers its own physical situation, the score and flag
+// follow, bad settings are refused, nothing is ever NaN.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstddef>
+#include <cstring>
+#include <random>
+
+#include "skewmag/skewmag.h"
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+constexpr double kF = 48.6, kI = 64.4;  // the simulator's Munich field
+constexpr double kRadius = 0.02;         // sensors 2 cm from the centre
+
+struct Vec {
+  double x, y, z;
+};
+Vec operator+(Vec a, Vec b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+Vec operator-(Vec a, Vec b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Vec operator*(double s, Vec a) { return {s * a.x, s * a.y, s * a.z}; }
+double dot(Vec a, Vec b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+// Earth's field in the platform frame (FRD) at yaw ψ, pitch θ (nose up).
+Vec earth_platform(double yaw_deg, double pitch_deg = 0.0, double field = kF, double incl = kI) {
+  const double h = field * std::cos(incl * kDeg), v = field * std::sin(incl * kDeg);
+  const double y = yaw_deg * kDeg, p = pitch_deg * kDeg;
+  // Level frame: rotate NED by yaw; then pitch about the platform's y axis.
+  const Vec l{h * std::cos(y), -h * std::sin(y), v};
+  return {std::cos(p) * l.x - std::sin(p) * l.z, l.y, std::sin(p) * l.x + std::cos(p) * l.z};
+}
+
+// Specific force of a platform at rest with pitch θ (FRD): −g along down.
+void accel_platform(double pitch_deg, double out[3]) {
+  const double p = pitch_deg * kDeg, g = 9.80665;
+  out[0] = g * std::sin(p);
+  out[1] = 0.0;
+  out[2] = -g * std::cos(p);
+}
+
+// Point dipole (paper Eq. 3), µT: 0.1·(3(m·r̂)r̂ − m)/|r|³.
+Vec dipole(Vec m, Vec r) {
+  const double d = std::sqrt(dot(r, r));
+  const Vec u = (1.0 / d) * r;
+  return (0.1 / (d * d * d)) * (3.0 * dot(m, u) * u - m);
+}
+
+class Bench {
+ public:
+  explicit Bench(bool positions = true, double reference = kF, unsigned seed = 7) : rng_(seed) {
+    skewmag_fusion_config_default(&c_);
+    for (int k = 0; k < 3; ++k) {
+      const double az = (180.0 + 120.0 * k) * kDeg;
+      pos_[k] = {kRadius * std::cos(az), kRadius * std::sin(az), 0.0};
+      if (positions) {
+        c_.position_m[k][0] = pos_[k].x;
+        c_.position_m[k][1] = pos_[k].y;
+        c_.position_m[k][2] = pos_[k].z;
+      }
+    }
+    c_.reference_field_ut = reference;
+    c_.reference_inclination_deg = kI;
+  }
+  skewmag_fusion_config& config() { return c_; }
+  Vec position(int k) const { return pos_[k]; }
+  void create() {
+    ASSERT_EQ(skewmag_fusion_create(&c_, &f_), SKEWMAG_OK);
+  }
+  ~Bench() { skewmag_fusion_destroy(f_); }
+
+  // One update with per-sensor platform-frame fields b[k] plus 0.3 µT noise.
+  skewmag_output step(const Vec (&b)[3], const double* accel = nullptr) {
+    skewmag_sample_set s{};
+    s.struct_size = sizeof s;
+    s.sensor_count = 3;
+    s.t = t_;
+    t_ += 0.01;
+    std::normal_distribution<double> noise(0.0, 0.3);
+    for (int k = 0; k < 3; ++k) {
+      const double* r = c_.mounting[k];  // sensor -> platform, row-major
+      const double p[3] = {b[k].x, b[k].y, b[k].z};
+      for (int i = 0; i < 3; ++i)
+        s.field_ut[k][i] = r[0 * 3 + i] * p[0] + r[1 * 3 + i] * p[1] + r[2 * 3 + i] * p[2] + noise(rng_);
+    }
+    if (accel) {
+      s.has_accel = 1;
+      std::memcpy(s.accel, accel, sizeof s.accel);
+    }
+    skewmag_output o{};
+    o.struct_size = sizeof o;
+    EXPECT_EQ(skewmag_fusion_update(f_, &s, &o), SKEWMAG_OK);
+    return o;
+  }
+  skewmag_output step_uniform(Vec b, const double* accel = nullptr) {
+    const Vec all[3] = {b, b, b};
+    return step(all, accel);
+  }
+  skewmag_fusion* handle() { return f_; }
+
+ private:
+  skewmag_fusion_config c_;
+  skewmag_fusion* f_ = nullptr;
+  Vec pos_[3];
+  double t_ = 0.0;
+  std::mt19937_64 rng_;
+};
+
+bool all_finite(const skewmag_output& o) {
+  if (!std::isfinite(o.disturbance_score) || !std::isfinite(o.heading_deg)) return false;
+  for (double e : o.evidence)
+    if (!std::isfinite(e)) return false;
+  return true;
+}
+
+TEST(Detection, CleanFieldLowOnEveryEvidence) {
+  Bench b;
+  b.create();
+  double worst[SKEWMAG_EVIDENCE_COUNT] = {};
+  int flagged = 0;
+  std::uint32_t mask_seen = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const skewmag_output o = b.step_uniform(earth_platform(30.0 * i * 0.01));  // 30 °/s
+    ASSERT_TRUE(all_finite(o));
+    if (i < 100) continue;  // the correlation window fills
+    mask_seen |= o.evidence_mask;
+    for (int e = 0; e < SKEWMAG_EVIDENCE_COUNT; ++e)
+      if ((o.evidence_mask >> e) & 1u) worst[e] = std::fmax(worst[e], o.evidence[e]);
+    flagged += (o.status & SKEWMAG_OUT_DISTURBED) != 0;
+  }
+  EXPECT_EQ(mask_seen, 0xFu) << "every evidence is available on a turning platform";
+  EXPECT_LT(worst[SKEWMAG_EVIDENCE_NORM], 0.5);
+  EXPECT_LT(worst[SKEWMAG_EVIDENCE_DIP], 0.5);
+  EXPECT_LT(worst[SKEWMAG_EVIDENCE_GRADIENT], 0.7);
+  EXPECT_LT(worst[SKEWMAG_EVIDENCE_CORRELATION], 0.8);
+  EXPECT_EQ(flagged, 0);
+}
+
+TEST(Detection, DipoleNearOneSensorRaisesTheGradient) {
+  Bench b;
+  b.create();
+  // A 6 mm NdFeB cube (0.22 A·m²) 6 cm beyond sensor 0, moment along y.
+  const Vec where = 4.0 * b.position(0);
+  const Vec m{0.0, 0.22, 0.0};
+  skewmag_output o{};
+  for (int i = 0; i < 200; ++i) {
+    Vec f[3];
+    for (int k = 0; k < 3; ++k) f[k] = earth_platform(40.0) + dipole(m, b.position(k) - where);
+    o = b.step(f);
+  }
+  EXPECT_GT(o.evidence[SKEWMAG_EVIDENCE_GRADIENT], 5.0);
+  EXPECT_TRUE(o.status & SKEWMAG_OUT_DISTURBED);
+  EXPECT_GE(o.disturbance_score, o.evidence[SKEWMAG_EVIDENCE_GRADIENT]);
+}
+
+TEST(Detection, UniformOffsetShowsInNormNotGradient) {
+  Bench b(true, 40.0);  // the reference says 40 µT, the field is 48.6
+  b.create();
+  skewmag_output o{};
+  for (int i = 0; i < 100; ++i) o = b.step_uniform(earth_platform(10.0));
+  EXPECT_NEAR(o.evidence[SKEWMAG_EVIDENCE_NORM], (kF - 40.0) / 1.0, 0.5);
+  EXPECT_LT(o.evidence[SKEWMAG_EVIDENCE_GRADIENT], 1.0);
+  EXPECT_TRUE(o.status & SKEWMAG_OUT_DISTURBED);
+}
+
+TEST(Detection, TiltIsDipOnlyWithoutGravity) {
+  double accel[3];
+  accel_platform(20.0, accel);
+  {
+    Bench b;
+    b.create();
+    skewmag_output o{};
+    for (int i = 0; i < 100; ++i) o = b.step_uniform(earth_platform(0.0, 20.0), accel);
+    EXPECT_LT(o.evidence[SKEWMAG_EVIDENCE_DIP], 0.5) << "the accelerometer gives the true down";
+    EXPECT_FALSE(o.status & SKEWMAG_OUT_DISTURBED);
+  }
+  {
+    Bench b;
+    b.create();
+    skewmag_output o{};
+    for (int i = 0; i < 100; ++i) o = b.step_uniform(earth_platform(0.0, 20.0));
+    // Assumed level, the dip of a field pitched 20° at heading 0 reads 84.4°.
+    EXPECT_NEAR(o.evidence[SKEWMAG_EVIDENCE_DIP], 20.0 / 2.0, 0.5);
+    EXPECT_TRUE(o.status & SKEWMAG_OUT_DISTURBED);
+  }
+}
+
+TEST(Detection, StillPlatformGivesNoCorrelationEvidence) {
+  // ρ of a still window correlates noise with noise: it must not speak.
+  Bench b;
+  b.create();
+  int flagged = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const skewmag_output o = b.step_uniform(earth_platform(75.0));
+    EXPECT_FALSE((o.evidence_mask >> SKEWMAG_EVIDENCE_CORRELATION) & 1u);
+    flagged += (o.status & SKEWMAG_OUT_DISTURBED) != 0;
+  }
+  EXPECT_EQ(flagged, 0);
+}
+
+TEST(Detection, MissingInputsTurnEvidenceOff) {
+  {
+    Bench b(false, 0.0);  // no positions, no reference
+    b.create();
+    skewmag_output o{};
+    for (int i = 0; i < 100; ++i) o = b.step_uniform(earth_platform(0.0));
+    EXPECT_EQ(o.evidence_mask & 0x7u, 0u);
+    EXPECT_EQ(o.evidence[SKEWMAG_EVIDENCE_NORM], 0.0);
+    EXPECT_EQ(o.evidence[SKEWMAG_EVIDENCE_GRADIENT], 0.0);
+  }
+  {
+    Bench b;
+    b.config().detection = 0;
+    b.create();
+    skewmag_output o{};
+    for (int i = 0; i < 100; ++i) o = b.step_uniform(earth_platform(0.0, 0.0, 30.0));
+    EXPECT_EQ(o.evidence_mask, 0u);
+    EXPECT_EQ(o.disturbance_score, 0.0);
+    EXPECT_FALSE(o.status & SKEWMAG_OUT_DISTURBED);
+  }
+}
+
+TEST(Detection, LastOutputRepeatsTheStages) {
+  Bench b(true, 40.0);
+  b.create();
+  skewmag_output o{};
+  for (int i = 0; i < 50; ++i) o = b.step_uniform(earth_platform(10.0));
+  skewmag_output last{};
+  last.struct_size = sizeof last;
+  ASSERT_EQ(skewmag_fusion_last_output(b.handle(), &last), SKEWMAG_OK);
+  EXPECT_EQ(last.disturbance_score, o.disturbance_score);
+  EXPECT_EQ(last.evidence_mask, o.evidence_mask);
+  EXPECT_EQ(last.status, o.status);
+  for (int e = 0; e < SKEWMAG_EVIDENCE_COUNT; ++e) EXPECT_EQ(last.evidence[e], o.evidence[e]);
+  ASSERT_EQ(skewmag_fusion_reset(b.handle()), SKEWMAG_OK);
+  ASSERT_EQ(skewmag_fusion_last_output(b.handle(), &last), SKEWMAG_OK);
+  EXPECT_EQ(last.disturbance_score, 0.0);
+  EXPECT_EQ(last.evidence_mask, 0u);
+}
+
+TEST(Detection, NeverNaN) {
+  Bench b;
+  b.create();
+  // Zero, tiny, huge and dropped readings in turn.
+  const Vec cases[] = {{0, 0, 0}, {1e-300, 0, 0}, {4900, 0, 0}, {0, 0, -4900}, {1e-9, 1e-9, 1e-9}};
+  for (int rep = 0; rep < 20; ++rep)
+    for (const Vec& v : cases) {
+      const Vec f[3] = {v, earth_platform(rep), (-1.0) * v};
+      const skewmag_output o = b.step(f);
+      EXPECT_TRUE(all_finite(o));
+    }
+}
+
+TEST(Detection, DefaultsAndBadSettingsRefused) {
+  skewmag_fusion_config c;
+  skewmag_fusion_config_default(&c);
+  EXPECT_EQ(c.detection, 1u);
+  EXPECT_EQ(c.detect_threshold, 1.0);
+  EXPECT_EQ(c.norm_tolerance_ut, 1.0);
+  EXPECT_EQ(c.dip_tolerance_deg, 2.0);
+  EXPECT_EQ(c.gradient_tolerance_ut, 0.7);
+  EXPECT_EQ(c.correlation_tolerance, 0.9);
+  EXPECT_EQ(c.detect_smoothing, 5u);
+  EXPECT_EQ(c.reserved2, 0u);
+  EXPECT_EQ(skewmag_fusion_config_check(&c), SKEWMAG_OK);
+
+  struct Case {
+    void (*edit)(skewmag_fusion_config&);
+    skewmag_status want;
+  };
+  const Case cases[] = {
+      {[](skewmag_fusion_config& x) { x.norm_tolerance_ut = 0.0; }, SKEWMAG_ERR_OUT_OF_RANGE},
+      {[](skewmag_fusion_config& x) { x.dip_tolerance_deg = -1.0; }, SKEWMAG_ERR_OUT_OF_RANGE},
+      {[](skewmag_fusion_config& x) { x.gradient_tolerance_ut = NAN; }, SKEWMAG_ERR_NOT_FINITE},
+      {[](skewmag_fusion_config& x) { x.correlation_tolerance = INFINITY; }, SKEWMAG_ERR_NOT_FINITE},
+      {[](skewmag_fusion_config& x) { x.correlation_tolerance = 1.5; }, SKEWMAG_ERR_OUT_OF_RANGE},
+      {[](skewmag_fusion_config& x) { x.detect_smoothing = 0; }, SKEWMAG_ERR_OUT_OF_RANGE},
+      {[](skewmag_fusion_config& x) { x.detect_smoothing = 1001; }, SKEWMAG_ERR_OUT_OF_RANGE},
+      {[](skewmag_fusion_config& x) { x.reserved2 = 1; }, SKEWMAG_ERR_INVALID_ARGUMENT},
+      {[](skewmag_fusion_config& x) { x.detect_threshold = 0.0; }, SKEWMAG_ERR_OUT_OF_RANGE},
+      {[](skewmag_fusion_config& x) { x.detection = 2; }, SKEWMAG_ERR_INVALID_ARGUMENT},
+  };
+  for (const Case& k : cases) {
+    skewmag_fusion_config x = c;
+    k.edit(x);
+    EXPECT_EQ(skewmag_fusion_config_check(&x), k.want);
+    skewmag_fusion* f = nullptr;
+    EXPECT_EQ(skewmag_fusion_create(&x, &f), k.want);
+    EXPECT_EQ(f, nullptr);
+  }
+}
+
+TEST(Detection, OlderConfigSizeGetsDetectorDefaults) {
+  // A 1.0 caller's config ends before position_m: the library must not read
+  // on, and the detector runs with its defaults (no positions, no reference).
+  skewmag_fusion_config c;
+  skewmag_fusion_config_default(&c);
+  c.norm_tolerance_ut = -5.0;  // beyond the declared size: never read
+  c.struct_size = static_cast<uint32_t>(offsetof(skewmag_fusion_config, position_m));
+  skewmag_fusion* f = nullptr;
+  ASSERT_EQ(skewmag_fusion_create(&c, &f), SKEWMAG_OK);
+  skewmag_fusion_config got;
+  got.struct_size = sizeof got;
+  ASSERT_EQ(skewmag_fusion_get_config(f, &got), SKEWMAG_OK);
+  EXPECT_EQ(got.norm_tolerance_ut, 1.0);
+  EXPECT_EQ(got.detect_smoothing, 5u);
+  skewmag_fusion_destroy(f);
+}
+
+}  // namespace
