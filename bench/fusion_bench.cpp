@@ -334,19 +334,26 @@ void register_all() {
 
 int main(int argc, char** argv) {
   // Our own flags, removed before Google Benchmark sees the rest.
-  bool extras = true, strict = false;
+  bool extras = true, strict = false, float_only = false;
   int kept = 1;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--no-extras")) extras = false;
     else if (!std::strcmp(argv[i], "--strict")) strict = true;
+    else if (!std::strcmp(argv[i], "--float-accuracy")) float_only = true;
     else argv[kept++] = argv[i];
   }
   argc = kept;
+  if (float_only) {
+    double worst = 0.0;
+    const bool ok = bench::report_float_accuracy(&worst);
+    return (!ok || (strict && worst > 0.05)) ? 1 : 0;
+  }
   for (int i = 1; i < argc; ++i)
     if (!std::strcmp(argv[i], "--help"))
-      std::printf("skewmag_bench [--no-extras] [--strict] [Google Benchmark flags below]\n"
-                  "  --no-extras  skip the float accuracy run and the replay of a 1.2M-row log\n"
-                  "  --strict     exit 1 when a target is missed\n\n");
+      std::printf("skewmag_bench [--no-extras] [--float-accuracy] [--strict] [Google Benchmark flags below]\n"
+                  "  --no-extras       skip the float accuracy run and the replay of a 1.2M-row log\n"
+                  "  --float-accuracy  only the float-vs-double heading comparison, no timings\n"
+                  "  --strict          exit 1 when a target is missed\n\n");
   register_all();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;

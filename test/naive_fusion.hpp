@@ -50,9 +50,10 @@ class Fusion {
   // snap: |r| within this of 1 counts as ±1, as the engine does for its
   // scalar (64 ulp of 1).
   // eps: the engine scalar's machine epsilon; the engine snaps |r| within
-  // 64·eps of 1 to ±1 and an Eq. 14 numerator below 1024·eps to 0.
+  // 64·eps of 1 to ±1 and an Eq. 14 numerator below 512·eps·(r_ηa² + r_ηb²)
+  // to 0.
   explicit Fusion(const skewmag_fusion_config& c, LD eps = 2.220446049250313e-16L)
-      : c_(c), snap_(64 * eps), num_snap_(1024 * eps) {
+      : c_(c), snap_(64 * eps), num_snap_(512 * eps) {
     for (uint32_t k = 0; k < c.sensor_count; ++k) {
       rot_.push_back(mat(c.mounting[k]));
       hard_.push_back(Vec3::Zero());
@@ -234,11 +235,13 @@ class Fusion {
             // Eq. 14
             const LD ra = r[k][others[0]], rb = r[k][others[1]], rab = r[others[0]][others[1]];
             const LD sign = c_.joint_form == SKEWMAG_JOINT_PRINTED ? 1 : -1;
-            const LD num = ra * ra + rb * rb + sign * 2 * ra * rb * rab;
+            const LD terms = ra * ra + rb * rb;
+            const LD num = terms + sign * 2 * ra * rb * rab;
+            const LD threshold = num_snap_ * terms;
             // Near the numerator snap the engine may decide either way; report
             // the gap in units of r (the numerator's error is ~4× r's).
-            out.min_snap_gap = std::fmin(out.min_snap_gap, static_cast<double>(std::fabs(num - num_snap_) / 4));
-            rho = num > num_snap_ ? std::sqrt(num / ((1 - rab * rab) + c_.epsilon)) : 0;
+            out.min_snap_gap = std::fmin(out.min_snap_gap, static_cast<double>(std::fabs(num - threshold) / 4));
+            rho = num > threshold ? std::sqrt(num / ((1 - rab * rab) + c_.epsilon)) : 0;
           } else {
             // ρ² = rᵀ (R + εI)⁻¹ r
             const int m = static_cast<int>(others.size());

@@ -46,19 +46,24 @@ S pearson_scaled(S cxy, S inv_sd_x, S inv_sd_y, bool flat) {
 // Both numerators are >= (|r_ηa| - |r_ηb|)² >= 0, so the root is real.
 //
 // When the three series are nearly collinear, numerator and denominator both
-// vanish and the textbook numerator becomes a difference of O(1) terms; below
-// joint_numerator_snap it is rounding, not evidence, and is taken as 0 (else
-// ε would turn a rounding residue into a large ρ).
+// vanish and the textbook numerator becomes a difference of its terms; a
+// numerator below joint_numerator_snap · (r_ηa² + r_ηb²) is that cancellation's
+// rounding, not evidence, and is taken as 0 (else ε would turn a rounding
+// residue into a large ρ). Relative to the terms, not absolute: an absolute
+// 1024 ulp is 1.2e-4 in float and zeroed every ρ below ~0.011 in float only,
+// so that float and double weighted quiet axes differently. At |r| ≈ 1 the
+// threshold is 1024 ulp as before.
 template <typename S>
 constexpr S joint_numerator_snap() {
-  return S(1024) * std::numeric_limits<S>::epsilon();
+  return S(512) * std::numeric_limits<S>::epsilon();
 }
 
 template <typename S>
 S joint_correlation_pair(S r_ea, S r_eb, S r_ab, S epsilon, bool printed) {
   const S cross = S(2) * r_ea * r_eb * r_ab;
-  const S num = r_ea * r_ea + r_eb * r_eb + (printed ? cross : -cross);
-  if (!(num > joint_numerator_snap<S>())) return S(0);
+  const S terms = r_ea * r_ea + r_eb * r_eb;
+  const S num = terms + (printed ? cross : -cross);
+  if (!(num > joint_numerator_snap<S>() * terms)) return S(0);
   const S den = (S(1) - r_ab * r_ab) + epsilon;
   return std::sqrt(num / den);
 }

@@ -14,6 +14,17 @@
 // the running one. The running statistics are therefore never more than λ
 // updates away from a freshly computed state, however long the stream.
 //
+// Cancellation: a downdate rounds relative to the terms it removes, so when
+// a large excursion leaves the window the running variance falls far below
+// its recent peak and keeps an absolute error ~ε·peak. When a series'
+// variance drops below kDowndateLoss · its peak since the last exact state
+// (2^-6 in float), the window is recomputed two-pass from the ring at once
+// rather than at the next rebase: in float such a window otherwise carried r
+// errors of ~1e-3 on quiet axes for up to λ samples. This costs O(λ) on those
+// updates only, at most once per excursion. Double would need a drop of 2^35
+// within λ samples, which the rebase covers, so the check (9 compares per
+// update) is compiled for float only.
+//
 // Tiny windows (λ <= kExactWindow) are recomputed two-pass from the ring at
 // every sample instead: an incremental update rounds relative to the
 // previous window's spread, and with two or three samples the new spread can
@@ -28,6 +39,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 namespace skewmag::fusion {
 
@@ -36,6 +48,8 @@ class WindowStats {
  public:
   static constexpr int kPairs = N * (N + 1) / 2;
   static constexpr int kExactWindow = 4;
+  static constexpr S kDowndateLoss = S(131072) * std::numeric_limits<S>::epsilon();
+  static constexpr bool kGuardDowndates = std::numeric_limits<S>::digits <= 24;
   static constexpr int pair_index(int i, int j) {  // i <= j
     return i * N - i * (i - 1) / 2 + (j - i);
   }
@@ -57,6 +71,7 @@ class WindowStats {
     std::memset(&running_, 0, sizeof running_);
     std::memset(&fresh_, 0, sizeof fresh_);
     std::memset(last_valid_, 0, sizeof last_valid_);
+    std::memset(peak_, 0, sizeof peak_);
     for (int k = 0; k < N; ++k) dirty_[k] = window_;
   }
 
@@ -90,6 +105,12 @@ class WindowStats {
     if (fresh_.n == window_) {
       running_ = fresh_;
       std::memset(&fresh_, 0, sizeof fresh_);
+      if constexpr (kGuardDowndates) set_peaks();
+    } else if constexpr (kGuardDowndates) {
+      if (count_ == window_ && window_ > kExactWindow && downdates_lost_precision()) {
+        recompute(running_);
+        set_peaks();
+      }
     }
     if (window_ <= kExactWindow && count_ == window_) recompute(running_);
   }
@@ -154,6 +175,24 @@ class WindowStats {
           acc.c[a][pair_index(i, j)] += d[a][i] * new_dev[a][j] + old_dev[a][i] * d[a][j];
   }
 
+  // Tracks each series' variance peak since the running state was last
+  // exact; true when one has fallen below kDowndateLoss of it.
+  bool downdates_lost_precision() {
+    bool lost = false;
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < N; ++k) {
+        const S var = running_.c[a][pair_index(k, k)];
+        S& peak = peak_[a][k];
+        peak = var > peak ? var : peak;
+        lost |= var < kDowndateLoss * peak;
+      }
+    return lost;
+  }
+  void set_peaks() {
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < N; ++k) peak_[a][k] = running_.c[a][pair_index(k, k)];
+  }
+
   // Two-pass over the ring (the whole window).
   void recompute(Acc& acc) const {
     const S inv = S(1) / static_cast<S>(window_);
@@ -177,6 +216,7 @@ class WindowStats {
   Acc running_;
   Acc fresh_;
   S last_valid_[3][N];
+  S peak_[3][N];
   S* values_ = nullptr;
   int window_ = 0;
   S inv_window_ = S(0);
