@@ -257,7 +257,7 @@ TEST(GyroAidingApi, ConfigDefaultsAndValidation) {
   EXPECT_EQ(c.gyro_noise_dps_rthz, 0.01);
   EXPECT_EQ(c.gyro_bias_walk_dps_rts, 0.002);
   EXPECT_EQ(c.gyro_bias_sigma_dps, 1.0);
-  EXPECT_EQ(c.gyro_mag_sigma_deg, 1.0);
+  EXPECT_EQ(c.gyro_mag_sigma_deg, 10.0);
   EXPECT_EQ(skewmag_fusion_config_check(&c), SKEWMAG_OK);
   auto refused = [](void (*edit)(skewmag_fusion_config&)) {
     skewmag_fusion_config x;
@@ -281,7 +281,7 @@ TEST(GyroAidingApi, ConfigDefaultsAndValidation) {
   back.struct_size = sizeof back;
   ASSERT_EQ(skewmag_fusion_get_config(f, &back), SKEWMAG_OK);
   EXPECT_EQ(back.gyro_aiding, 0u);
-  EXPECT_EQ(back.gyro_mag_sigma_deg, 1.0);
+  EXPECT_EQ(back.gyro_mag_sigma_deg, 10.0);
   // A sample set with a non-finite rate is refused and changes nothing.
   skewmag_sample_set s = sample(0.0, 0.0, 0.0, true);
   s.gyro_rad_s[1] = INFINITY;

@@ -226,6 +226,9 @@ void csv_header_diag(std::FILE* f, std::uint32_t sensors) {
     std::fprintf(f, ",s%u_flags,s%u_valid,s%u_used", k, k, k);
     for (const char* v : kVecs) std::fprintf(f, ",s%u_%s_x,s%u_%s_y,s%u_%s_z", k, v, k, v, k, v);
   }
+  std::fputs(",heading_source,heading_sigma_deg,source_tracked,source_x_m,source_y_m,source_z_m,"
+             "moment_x_am2,moment_y_am2,moment_z_am2",
+             f);
   std::fputs(",acquired_monotonic_ns,latency_ns\n", f);
 }
 
@@ -248,6 +251,9 @@ void csv_row_diag(std::FILE* f, const skewmag_msgs_msg_dds__FusionDiagnostics_& 
     vec(f, s.weight);
     vec(f, s.joint_correlation);
   }
+  std::fprintf(f, ",%u,%.17g,%d", d.heading_source, d.heading_sigma_deg, d.source_tracked ? 1 : 0);
+  vec(f, d.source_position_m);
+  vec(f, d.source_moment_am2);
   std::fprintf(f, ",%lld,", static_cast<long long>(d.acquired_monotonic_ns));
   if (latency_ns >= 0) std::fprintf(f, "%lld", static_cast<long long>(latency_ns));
   std::fputc('\n', f);

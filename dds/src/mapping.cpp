@@ -154,7 +154,11 @@ void MessageBuilder::build(const skewmag_sample_set& set, const skewmag_output& 
 
   double cov[9];
   field_covariance_ut2(out, platform, n, cov);
-  const double heading_var = heading_variance_deg2(out.field_ut, cov);
+  // The library's own 1σ when it reports one (gyro aiding, the dipole
+  // tracker); the sensors' spread otherwise.
+  const double sigma = out.heading_sigma_deg;
+  const double heading_var =
+      std::isfinite(sigma) && sigma > 0.0 ? sigma * sigma : heading_variance_deg2(out.field_ut, cov);
 
   mag_.header.stamp = stamp;
   mag_.magnetic_field.x = finite_or_zero(out.field_ut[0]) * kTeslaPerMicrotesla;
@@ -177,9 +181,16 @@ void MessageBuilder::build(const skewmag_sample_set& set, const skewmag_output& 
   } else {
     imu_.orientation_covariance[0] = -1.0;  // no heading from this set
   }
-  imu_.angular_velocity = geometry_msgs_msg_dds__Vector3_{0.0, 0.0, 0.0};
   std::memset(imu_.angular_velocity_covariance, 0, sizeof imu_.angular_velocity_covariance);
-  imu_.angular_velocity_covariance[0] = -1.0;
+  if (set.has_gyro) {
+    // The rate the fusion was given, FRD → FLU (y and z flip); covariance unknown (zeros).
+    imu_.angular_velocity.x = finite_or_zero(set.gyro_rad_s[0]);
+    imu_.angular_velocity.y = -finite_or_zero(set.gyro_rad_s[1]);
+    imu_.angular_velocity.z = -finite_or_zero(set.gyro_rad_s[2]);
+  } else {
+    imu_.angular_velocity = geometry_msgs_msg_dds__Vector3_{0.0, 0.0, 0.0};
+    imu_.angular_velocity_covariance[0] = -1.0;
+  }
   std::memset(imu_.linear_acceleration_covariance, 0, sizeof imu_.linear_acceleration_covariance);
   if (set.has_accel) {
     // Specific force FRD → FLU (y and z flip); covariance unknown (zeros).
@@ -205,9 +216,16 @@ void MessageBuilder::build(const skewmag_sample_set& set, const skewmag_output& 
   set_vec(&diag_.field_ut, out.field_ut);
   set_vec(&diag_.direction, out.direction);
   std::memcpy(diag_.field_covariance_ut2, cov, sizeof cov);
-  // The library has no disturbance score yet (the detection issue).
-  diag_.disturbance_valid = false;
-  diag_.disturbance_score = 0.0;
+  // The detector (docs/detection.md): valid when some evidence was computed;
+  // the flag itself is SKEWMAG_OUT_DISTURBED in status.
+  diag_.disturbance_valid = out.evidence_mask != 0;
+  diag_.disturbance_score = diag_.disturbance_valid ? finite_or_zero(out.disturbance_score) : 0.0;
+  diag_.heading_source = static_cast<std::uint32_t>(out.heading_source);
+  diag_.heading_sigma_deg = std::isfinite(sigma) && sigma > 0.0 ? sigma : 0.0;
+  diag_.source_tracked = (out.status & SKEWMAG_OUT_SOURCE_TRACKED) != 0;
+  const double zero[3] = {0.0, 0.0, 0.0};
+  set_vec(&diag_.source_position_m, diag_.source_tracked ? out.source_position_m : zero);
+  set_vec(&diag_.source_moment_am2, diag_.source_tracked ? out.source_moment_am2 : zero);
 }
 
 }  // namespace skewmag::dds

@@ -168,7 +168,10 @@ class ReplaySource final : public Source {
     fc.window = o.window;
     fc.sensor_count = static_cast<std::uint32_t>(n);
     fc.declination_deg = o.declination_deg;
-    for (int k = 0; k < n; ++k) std::memcpy(fc.mounting[k], g.rotation[k], sizeof fc.mounting[k]);
+    for (int k = 0; k < n; ++k) {  // mountings and positions, as io::Replayer sets them
+      std::memcpy(fc.mounting[k], g.rotation[k], sizeof fc.mounting[k]);
+      std::memcpy(fc.position_m[k], g.position_m[k], sizeof fc.position_m[k]);
+    }
     const skewmag_status st = skewmag_fusion_create(&fc, &fusion_);
     if (st != SKEWMAG_OK) return fail(status_text("fusion", st));
     builder_.frame_id = o.frame_id;
@@ -217,6 +220,10 @@ class ReplaySource final : public Source {
     if (r.has_accel) {
       s->set.has_accel = 1;
       std::memcpy(s->set.accel, r.accel_m_s2, sizeof s->set.accel);
+    }
+    if (r.has_gyro) {  // as `skewmag replay` (its default --gyro): gyroscope aiding
+      s->set.has_gyro = 1;
+      std::memcpy(s->set.gyro_rad_s, r.gyro_rad_s, sizeof s->set.gyro_rad_s);
     }
     std::memset(&s->out, 0, sizeof s->out);
     s->out.struct_size = sizeof s->out;

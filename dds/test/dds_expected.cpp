@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   }
   const int n = reader.columns().sensors;
   io::ReplayOptions ro;  // correlation, λ = 50, declination 0, tilt on: the publisher's defaults
+  ro.use_gyro = true;    // the publisher passes gx,gy,gz when the log has them, as `skewmag replay`
   std::string text = "skewmag-geometry 1\n";
   bool meta = true;
   for (int k = 0; k < n && meta; ++k) {

@@ -163,10 +163,71 @@ TEST(DdsMapping, BuilderFillsRosMessagesInSiUnits) {
   EXPECT_FALSE(d.sensors._buffer[2].valid);
   EXPECT_EQ(d.sensors._buffer[2].raw_field_ut.x, 0.0);  // NaN never leaves
   EXPECT_EQ(d.sensors._buffer[2].flags, SKEWMAG_SAMPLE_MISSING);
-  EXPECT_FALSE(d.disturbance_valid);
+  EXPECT_FALSE(d.disturbance_valid);  // no evidence in this output
+
+  // The detector's score travels when it computed evidence; never NaN.
+  o.evidence_mask = 1u << SKEWMAG_EVIDENCE_GRADIENT;
+  o.disturbance_score = 3.25;
+  o.status |= SKEWMAG_OUT_DISTURBED;
+  b.build(s, o, 0, 44, 0);
+  EXPECT_TRUE(b.diagnostics().disturbance_valid);
+  EXPECT_EQ(b.diagnostics().disturbance_score, 3.25);
+  EXPECT_TRUE(b.diagnostics().status & SKEWMAG_OUT_DISTURBED);
+  o.disturbance_score = NAN;
+  b.build(s, o, 0, 45, 0);
+  EXPECT_EQ(b.diagnostics().disturbance_score, 0.0);
+  o.evidence_mask = 0;
+  o.disturbance_score = 0.0;
+  o.status &= ~SKEWMAG_OUT_DISTURBED;
 
   // No heading: the orientation is flagged absent.
   o.status = SKEWMAG_OUT_HEADING_HELD | SKEWMAG_OUT_NO_VALID_SENSOR;
   b.build(s, o, 0, 43, 0);
   EXPECT_EQ(b.imu().orientation_covariance[0], -1.0);
+}
+
+TEST(DdsMapping, GyroAidedOutputCarriesItsSigmaRateAndSource) {
+  sd::BuilderConfig c;
+  sd::MessageBuilder b(c);
+  skewmag_sample_set s;
+  std::memset(&s, 0, sizeof s);
+  s.struct_size = sizeof s;
+  s.sensor_count = 3;
+  s.t = 1.0;
+  s.has_gyro = 1;
+  s.gyro_rad_s[0] = 0.01;
+  s.gyro_rad_s[1] = 0.02;
+  s.gyro_rad_s[2] = 0.3;
+  skewmag_output o;
+  std::memset(&o, 0, sizeof o);
+  o.struct_size = sizeof o;
+  o.status = SKEWMAG_OUT_HEADING_VALID | SKEWMAG_OUT_GYRO_AIDED | SKEWMAG_OUT_SOURCE_TRACKED;
+  o.heading_deg = o.magnetic_heading_deg = 90.0;
+  o.field_ut[0] = 20.0;
+  o.field_ut[2] = 40.0;
+  o.heading_sigma_deg = 2.0;
+  o.heading_source = SKEWMAG_HEADING_GYRO;
+  o.source_position_m[0] = 0.2;
+  o.source_moment_am2[1] = 1.03;
+  b.build(s, o, 0, 1, 0);
+  // The library's σ, not the sensors' spread (no weights here: unknown).
+  const double rad = 3.14159265358979323846 / 180.0;
+  EXPECT_DOUBLE_EQ(b.imu().orientation_covariance[8], 4.0 * rad * rad);
+  EXPECT_DOUBLE_EQ(b.diagnostics().heading_variance_deg2, 4.0);
+  // The rate, FRD → FLU, covariance unknown (zeros, not the -1 of "absent").
+  EXPECT_EQ(b.imu().angular_velocity.x, 0.01);
+  EXPECT_EQ(b.imu().angular_velocity.y, -0.02);
+  EXPECT_EQ(b.imu().angular_velocity.z, -0.3);
+  EXPECT_EQ(b.imu().angular_velocity_covariance[0], 0.0);
+  const auto& d = b.diagnostics();
+  EXPECT_EQ(d.heading_source, static_cast<std::uint32_t>(SKEWMAG_HEADING_GYRO));
+  EXPECT_EQ(d.heading_sigma_deg, 2.0);
+  EXPECT_TRUE(d.source_tracked);
+  EXPECT_EQ(d.source_position_m.x, 0.2);
+  EXPECT_EQ(d.source_moment_am2.y, 1.03);
+  // Untracked: the source fields are zero whatever the output holds.
+  o.status &= ~SKEWMAG_OUT_SOURCE_TRACKED;
+  b.build(s, o, 0, 2, 0);
+  EXPECT_FALSE(b.diagnostics().source_tracked);
+  EXPECT_EQ(b.diagnostics().source_position_m.x, 0.0);
 }

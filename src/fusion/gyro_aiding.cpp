@@ -106,7 +106,8 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o) {
     if (usable) {
       const double nu = wrap180(z - psi_deg_);
       const double s = p_[0][0] + r;
-      if (nu * nu <= kGateSigma * kGateSigma * s) {
+      const double gate = kGateDeg + kGateSigma * std::sqrt(p_[0][0]);
+      if (std::fabs(nu) <= gate) {
         const double k0 = p_[0][0] / s, k1 = p_[0][1] / s;
         psi_deg_ = wrap_deg(psi_deg_ + k0 * nu);
         bias_dps_ += k1 * nu;  // P_ψb < 0 carries the sign of ψ̇ = rate − b

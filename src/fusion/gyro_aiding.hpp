@@ -9,8 +9,8 @@
 //     DISTURBED, unless the tracker set SKEWMAG_OUT_UNOBSERVABLE, weighted by
 //     the tracker's own heading_sigma_deg;
 // and never a HELD heading. A correction that disagrees with the prediction
-// by more than kGateSigma innovation σ is refused as well (a disturbance the
-// detector missed); only while the detector keeps saying "clean" for
+// by more than kGateDeg plus kGateSigma of the prediction's σ is refused as
+// well (a disturbance the detector missed); only while the detector keeps saying "clean" for
 // kRecoveryS seconds of refusals is the heading re-seeded from the magnetic
 // one (the gyro, not the field, is then the suspect). Fixed size, no
 // allocation, double arithmetic (a few dozen operations per update).
@@ -25,8 +25,11 @@ namespace skewmag::fusion {
 
 class GyroAiding {
  public:
-  // Innovation gate, in σ of the innovation (√(P_ψψ + R)).
-  static constexpr double kGateSigma = 5.0;
+  // Innovation gate: refused beyond kGateDeg + kGateSigma·√P_ψψ. Not in σ of
+  // the innovation: R stands for correlated errors and would open the gate
+  // wide enough for any disturbance.
+  static constexpr double kGateDeg = 10.0;
+  static constexpr double kGateSigma = 3.0;
   // Refusals while the detector says clean before the heading is re-seeded.
   static constexpr double kRecoveryS = 10.0;
   // A gap longer than this between gyro samples restarts the filter (the rate

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "sim/ahrs_baseline.hpp"
+
 namespace skewmag::sim {
 
 const std::vector<BenchMethod>& bench_methods() {
@@ -12,6 +14,11 @@ const std::vector<BenchMethod>& bench_methods() {
       {"Proposed [lambda=50]", SKEWMAG_METHOD_CORRELATION, SKEWMAG_WINDOW_PAPER_LONG, 10.37, 12.74},
       // Beyond the paper (issue 10): not in Table II, so no paper figures.
       {"Dipole tracker", SKEWMAG_METHOD_DIPOLE, SKEWMAG_WINDOW_PAPER_LONG, NAN, NAN},
+      // With the gyro (issue 10): the single-magnetometer AHRS with magnetic
+      // rejection as the baseline, then ours.
+      {"AHRS+rejection (1 mag)", SKEWMAG_METHOD_RAW, SKEWMAG_WINDOW_PAPER_LONG, NAN, NAN, true, true},
+      {"Correlation+gyro", SKEWMAG_METHOD_CORRELATION, SKEWMAG_WINDOW_PAPER_LONG, NAN, NAN, true},
+      {"Dipole+gyro", SKEWMAG_METHOD_DIPOLE, SKEWMAG_WINDOW_PAPER_LONG, NAN, NAN, true},
   };
   return m;
 }
@@ -69,7 +76,17 @@ skewmag_status run_accuracy_bench(const BenchOptions& o, BenchResult* out, io::P
         if (rec.disturbance_ref_ut > bs.disturbance_max_ut) bs.disturbance_max_ut = rec.disturbance_ref_ut;
       }
       for (std::size_t m = 0; m < methods.size(); ++m) {
+        if (methods[m].ahrs_baseline) {
+          io::HeadingErrorStats s;
+          if ((st = run_ahrs_baseline(records, geometry, nullptr, AhrsBaselineParams{}, &s)) != SKEWMAG_OK)
+            return st;
+          bs.per_method[m].merge(s);
+          if (it.clean) r.clean[m].merge(s);
+          if (it.perturbed) r.perturbed[m].merge(s);
+          continue;
+        }
         io::ReplayOptions ro;
+        ro.use_gyro = methods[m].gyro;
         ro.method = methods[m].method;
         ro.window = methods[m].window;
         ro.geometry = geometry;

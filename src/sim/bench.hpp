@@ -18,6 +18,8 @@ struct BenchMethod {
   unsigned window;
   double paper_clean_deg;   // the paper's Table II
   double paper_perturbed_deg;
+  bool gyro = false;        // the log's gyro passed (gyroscope aiding, docs/gyro.md)
+  bool ahrs_baseline = false;  // not the library: sim/ahrs_baseline (one magnetometer + gyro)
 };
 // raw, kalman, correlation λ=10, correlation λ=50 with the paper's figures.
 const std::vector<BenchMethod>& bench_methods();
@@ -30,7 +32,7 @@ struct BenchOptions {
   std::vector<std::string> clean = {"turntable-clean"};
   std::vector<std::string> perturbed = {"turntable-magnet", "magnet-pass", "ferromagnetic"};
   // Reported per scenario but not pooled into Table II's columns.
-  std::vector<std::string> extra = {"corridor"};
+  std::vector<std::string> extra = {"corridor", "magnet-left"};
 };
 
 struct BenchScenario {

@@ -107,7 +107,11 @@ class Output:
     """One update's result (skewmag_output), as plain Python values."""
 
     __slots__ = ("t", "status", "heading_deg", "magnetic_heading_deg", "field_ut", "direction",
-                 "weights", "joint_correlation", "valid_mask", "used_mask")
+                 "weights", "joint_correlation", "valid_mask", "used_mask",
+                 # since 1.1
+                 "heading_sigma_deg", "disturbance_score", "evidence", "evidence_mask",
+                 "heading_source", "source_position_m", "source_moment_am2")
+
 
     def __init__(self, c, n):
         self.t = c.t
@@ -120,10 +124,37 @@ class Output:
         self.joint_correlation = [tuple(c.joint_correlation[k]) for k in range(n)]
         self.valid_mask = c.valid_mask
         self.used_mask = c.used_mask
+        self.heading_sigma_deg = c.heading_sigma_deg
+        self.disturbance_score = c.disturbance_score
+        self.evidence = tuple(c.evidence)
+        self.evidence_mask = c.evidence_mask
+        self.heading_source = c.heading_source
+        self.source_position_m = tuple(c.source_position_m)
+        self.source_moment_am2 = tuple(c.source_moment_am2)
 
     @property
     def heading_valid(self):
         return bool(self.status & _OUT_HEADING_VALID)
+
+    @property
+    def disturbed(self):
+        return bool(self.status & _CONSTANTS["SKEWMAG_OUT_DISTURBED"])
+
+    @property
+    def gyro_aided(self):
+        return bool(self.status & _CONSTANTS["SKEWMAG_OUT_GYRO_AIDED"])
+
+    @property
+    def source_tracked(self):
+        return bool(self.status & _CONSTANTS["SKEWMAG_OUT_SOURCE_TRACKED"])
+
+    @property
+    def heading_source_name(self):
+        """"fusion", "dipole", "gyro", "held" (skewmag_heading_source), or
+        "unknown" for a value this binding does not know."""
+        return {lib.SKEWMAG_HEADING_FUSION: "fusion", lib.SKEWMAG_HEADING_DIPOLE: "dipole",
+                lib.SKEWMAG_HEADING_GYRO: "gyro", lib.SKEWMAG_HEADING_HELD: "held"}.get(
+                    self.heading_source, "unknown")
 
     def __repr__(self):
         return "Output(t=%g, heading_deg=%.3f, status=0x%x)" % (self.t, self.heading_deg, self.status)
@@ -141,7 +172,7 @@ class Fusion:
 
     def __init__(self, sensor_count=3, mounting=None, **settings):
         config = ffi.new("skewmag_fusion_config *")
-        _check(lib.skewmag_fusion_config_default(config))
+        _check(lib.skewmag_fusion_config_default_sized(config, ffi.sizeof(config[0])))
         if mounting is None and sensor_count != 3:
             mounting = mounting_preset_rotations("tetrahedron", sensor_count)
         if mounting is not None:
@@ -184,7 +215,7 @@ class Fusion:
             raise ValueError("the fusion is closed")
         return self._handle
 
-    def _fill(self, s, t, fields, flags, accel):
+    def _fill(self, s, t, fields, flags, accel, gyro=None):
         fields = _tolist(fields)
         if len(fields) > _MAX_SENSORS:
             raise SkewmagError(lib.SKEWMAG_ERR_SENSOR_COUNT)
@@ -200,34 +231,40 @@ class Fusion:
         if accel is not None:
             s.has_accel = 1
             s.accel = [float(v) for v in _tolist(accel)]
+        if gyro is not None:
+            s.has_gyro = 1
+            s.gyro_rad_s = [float(v) for v in _tolist(gyro)]
 
-    def update(self, t, fields, flags=None, accel=None):
+    def update(self, t, fields, flags=None, accel=None, gyro=None):
         """Fuses one sample set: `fields` is one (x, y, z) per sensor in µT in
         that sensor's frame; `flags` optional SAMPLE_* bits per sensor;
-        `accel` optional specific force (m/s², platform frame) for tilt."""
-        self._fill(self._sample, t, fields, flags, accel)
+        `accel` optional specific force (m/s², platform frame) for tilt;
+        `gyro` optional angular rate (rad/s, platform frame FRD) for
+        gyroscope aiding (config gyro_aiding, on by default)."""
+        self._fill(self._sample, t, fields, flags, accel, gyro)
         _check(lib.skewmag_fusion_update(self._live(), self._sample, self._out))
         return Output(self._out, self.sensor_count)
 
-    def update_batch(self, t, fields, flags=None, accel=None):
+    def update_batch(self, t, fields, flags=None, accel=None, gyro=None):
         """Fuses len(t) sample sets at once (skewmag_fusion_update_batch):
-        t[i], fields[i] (n × 3), optional flags[i] and accel[i]. Everything is
+        t[i], fields[i] (n × 3), optional flags[i], accel[i] and gyro[i]. Everything is
         validated first; on error nothing is fused and the SkewmagError's
         `index` names the bad set. Returns the list of Outputs."""
         t, fields = _tolist(t), _tolist(fields)
         flags = _tolist(flags) if flags is not None else None
         accel = _tolist(accel) if accel is not None else None
+        gyro = _tolist(gyro) if gyro is not None else None
         count = len(t)
         if len(fields) != count or (flags is not None and len(flags) != count) or \
-                (accel is not None and len(accel) != count):
-            raise ValueError("t, fields, flags and accel must have the same length")
+                (accel is not None and len(accel) != count) or (gyro is not None and len(gyro) != count):
+            raise ValueError("t, fields, flags, accel and gyro must have the same length")
         if count == 0:
             return []
         samples = ffi.new("skewmag_sample_set[]", count)
         outs = ffi.new("skewmag_output[]", count)
         for i in range(count):
             self._fill(samples + i, t[i], fields[i], None if flags is None else flags[i],
-                       None if accel is None else accel[i])
+                       None if accel is None else accel[i], None if gyro is None else gyro[i])
         for i in range(count):  # every element carries the stride
             outs[i].struct_size = ffi.sizeof("skewmag_output")
         index = ffi.new("size_t *", count)

@@ -134,6 +134,7 @@ macro_rules! c_enum {
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
         pub enum $name { $($(#[$vm])* $v),+ }
         impl $name {
+            #[allow(dead_code)] // HeadingSource is only ever read
             fn to_raw(self) -> $raw { match self { $($name::$v => $c),+ } }
             #[allow(dead_code)]
             fn from_raw(raw: $raw) -> Option<Self> {
@@ -153,6 +154,23 @@ c_enum! {
         Kalman = sys::SKEWMAG_METHOD_KALMAN,
         /// The paper's correlation-weighted fusion (Eq. 5, 7, 11-15).
         Correlation = sys::SKEWMAG_METHOD_CORRELATION,
+        /// Since 1.1: heading and a near dipole estimated together from the
+        /// sensors' gradient; needs sensor positions.
+        Dipole = sys::SKEWMAG_METHOD_DIPOLE,
+    }
+}
+
+c_enum! {
+    /// Where an output's heading came from (`skewmag_heading_source`).
+    HeadingSource: sys::skewmag_heading_source {
+        /// The configured method's fused field.
+        Fusion = sys::SKEWMAG_HEADING_FUSION,
+        /// [`Method::Dipole`]'s joint heading-and-source estimate.
+        Dipole = sys::SKEWMAG_HEADING_DIPOLE,
+        /// Propagated by the gyro through a disturbance.
+        Gyro = sys::SKEWMAG_HEADING_GYRO,
+        /// Nothing trustworthy: the last good heading, its uncertainty growing.
+        Held = sys::SKEWMAG_HEADING_HELD,
     }
 }
 
@@ -237,8 +255,9 @@ impl Config {
     /// The defaults for three sensors on the paper's mounting.
     pub fn new() -> Self {
         let mut c = MaybeUninit::<sys::skewmag_fusion_config>::zeroed();
-        // Cannot fail for a non-null pointer; it sets every field.
-        let st = unsafe { sys::skewmag_fusion_config_default(c.as_mut_ptr()) };
+        // Cannot fail for a non-null pointer and the full size; it sets every field.
+        let size = std::mem::size_of::<sys::skewmag_fusion_config>();
+        let st = unsafe { sys::skewmag_fusion_config_default_sized(c.as_mut_ptr(), size) };
         debug_assert_eq!(st, sys::SKEWMAG_OK);
         Config(unsafe { c.assume_init() })
     }
@@ -315,6 +334,31 @@ impl Config {
         self.0.kalman_process_noise = process;
         self.0.kalman_measurement_noise = measurement;
         self
+    }
+
+    /// Gyroscope aiding on sample sets that carry a rate (default on).
+    pub fn with_gyro_aiding(mut self, on: bool) -> Self {
+        self.0.gyro_aiding = on as u32;
+        self
+    }
+    /// The gyro's error model for the aiding filter: rate noise density
+    /// (°/s/√Hz), bias random walk (°/s/√s) and the bias's 1σ when aiding
+    /// starts (°/s); all > 0 (the library checks the ranges).
+    pub fn with_gyro_noise(mut self, noise_dps_rthz: f64, bias_walk_dps_rts: f64, bias_sigma_dps: f64) -> Self {
+        self.0.gyro_noise_dps_rthz = noise_dps_rthz;
+        self.0.gyro_bias_walk_dps_rts = bias_walk_dps_rts;
+        self.0.gyro_bias_sigma_dps = bias_sigma_dps;
+        self
+    }
+    /// 1σ of one update's magnetometer heading as the aiding filter's
+    /// correction, degrees, (0, 90]; larger is a slower correction.
+    pub fn with_gyro_mag_sigma_deg(mut self, sigma_deg: f64) -> Self {
+        self.0.gyro_mag_sigma_deg = sigma_deg;
+        self
+    }
+    /// Whether gyroscope aiding is on.
+    pub fn gyro_aiding(&self) -> bool {
+        self.0.gyro_aiding != 0
     }
 
     /// The method, or `None` for a value this crate does not know.
@@ -433,6 +477,17 @@ impl SampleSet {
         self.0.accel = accel;
         self
     }
+    /// Angular rate in rad/s, platform frame (FRD): the heading is then
+    /// gyro-aided (see [`Config::with_gyro_aiding`]).
+    pub fn with_gyro(mut self, rate_rad_s: [f64; 3]) -> Self {
+        self.0.has_gyro = 1;
+        self.0.gyro_rad_s = rate_rad_s;
+        self
+    }
+    /// The angular rate, when the set carries one.
+    pub fn gyro_rad_s(&self) -> Option<[f64; 3]> {
+        (self.0.has_gyro != 0).then_some(self.0.gyro_rad_s)
+    }
     /// The time, s.
     pub fn t(&self) -> f64 {
         self.0.t
@@ -469,6 +524,14 @@ impl Output {
     pub const WINDOW_FILLING: u32 = sys::SKEWMAG_OUT_WINDOW_FILLING;
     /// Status bit: the accelerometer was used for tilt.
     pub const TILT_COMPENSATED: u32 = sys::SKEWMAG_OUT_TILT_COMPENSATED;
+    /// Status bit: the disturbance score exceeds the configured threshold.
+    pub const DISTURBED: u32 = sys::SKEWMAG_OUT_DISTURBED;
+    /// Status bit: the source position and moment hold a near source's estimate.
+    pub const SOURCE_TRACKED: u32 = sys::SKEWMAG_OUT_SOURCE_TRACKED;
+    /// Status bit: the gyro propagated the heading.
+    pub const GYRO_AIDED: u32 = sys::SKEWMAG_OUT_GYRO_AIDED;
+    /// Status bit: [`Method::Dipole`] could not separate the source now.
+    pub const UNOBSERVABLE: u32 = sys::SKEWMAG_OUT_UNOBSERVABLE;
 
     /// `SKEWMAG_OUT_*` bits.
     pub fn status(&self) -> u32 {
@@ -513,6 +576,40 @@ impl Output {
     /// Bit k: sensor k contributed to the heading.
     pub fn used_mask(&self) -> u32 {
         self.0.used_mask
+    }
+    /// 1σ of the heading, degrees (0 when the method gives none).
+    pub fn heading_sigma_deg(&self) -> f64 {
+        self.0.heading_sigma_deg
+    }
+    /// Where the heading came from, or `None` for a value this crate does not know.
+    pub fn heading_source(&self) -> Option<HeadingSource> {
+        HeadingSource::from_raw(self.0.heading_source)
+    }
+    /// Whether the detector flagged a disturbance ([`Output::DISTURBED`]).
+    pub fn is_disturbed(&self) -> bool {
+        self.0.status & Self::DISTURBED != 0
+    }
+    /// Whether the gyro propagated the heading ([`Output::GYRO_AIDED`]).
+    pub fn is_gyro_aided(&self) -> bool {
+        self.0.status & Self::GYRO_AIDED != 0
+    }
+    /// How strongly the evidence says the field is not the Earth's alone
+    /// (0 = consistent; 0 when detection is off).
+    pub fn disturbance_score(&self) -> f64 {
+        self.0.disturbance_score
+    }
+    /// Each evidence (norm, dip, gradient, correlation), 1 = its tolerance.
+    pub fn evidence(&self) -> [f64; 4] {
+        self.0.evidence
+    }
+    /// Bit i: evidence i was computed.
+    pub fn evidence_mask(&self) -> u32 {
+        self.0.evidence_mask
+    }
+    /// The tracked near source's position (m) and dipole moment (A·m²),
+    /// platform frame, when [`Output::SOURCE_TRACKED`] is set.
+    pub fn source(&self) -> Option<([f64; 3], [f64; 3])> {
+        (self.0.status & Self::SOURCE_TRACKED != 0).then_some((self.0.source_position_m, self.0.source_moment_am2))
     }
     /// The C struct.
     pub fn as_raw(&self) -> &sys::skewmag_output {
