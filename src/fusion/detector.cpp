@@ -164,18 +164,25 @@ void Detector::update(const DetectorInput& in, DetectorResult& out) {
     }
   }
 
-  // The score is the strongest single evidence: each is already in units
-  // of its own tolerance, and the four answer different failure modes (a far
-  // source shows in norm/dip only, a near one in the gradient first), so one
-  // strong witness suffices (docs/detection.md compares root-sum-square).
-  double score = 0.0;
-  for (int i = 0; i < 4; ++i) {
+  // The score: norm and dip are two views of one vector, the mean field
+  // against the cone of Earth fields of intensity F and inclination I, so
+  // they add in quadrature (with the default tolerances, 1 µT and 2° ≈ 1.7 µT
+  // across the field, that is roughly the distance to the cone); gradient and
+  // correlation answer other failure modes (a near source, a sensor pulled
+  // away), so one strong witness suffices: the largest of the three.
+  // docs/detection.md compares this with the plain max and the root-sum-square.
+  for (int i = 0; i < 4; ++i)
     if (!std::isfinite(out.evidence[i])) {
       out.evidence[i] = 0.0;
       out.evidence_mask &= ~(1u << i);
     }
-    if (out.evidence[i] > score) score = out.evidence[i];
-  }
+  const double norm_dip =
+      std::sqrt(out.evidence[SKEWMAG_EVIDENCE_NORM] * out.evidence[SKEWMAG_EVIDENCE_NORM] +
+                out.evidence[SKEWMAG_EVIDENCE_DIP] * out.evidence[SKEWMAG_EVIDENCE_DIP]);
+  double score = norm_dip;
+  if (out.evidence[SKEWMAG_EVIDENCE_GRADIENT] > score) score = out.evidence[SKEWMAG_EVIDENCE_GRADIENT];
+  if (out.evidence[SKEWMAG_EVIDENCE_CORRELATION] > score) score = out.evidence[SKEWMAG_EVIDENCE_CORRELATION];
+  if (!std::isfinite(score)) score = 0.0;
   out.score = score;
   out.disturbed = score > threshold_;
 }

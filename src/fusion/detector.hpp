@@ -5,8 +5,8 @@
 //   dip          | asin(b̄·down/|b̄|) − I |        down from the accelerometer or level
 //   gradient     rms_k |b_k − b̄| (smoothed)      a uniform field's residual
 //   correlation  1 − min ρ_k over moving axes    the paper's joint correlation (Eq. 14)
-// each divided by its tolerance (1 = at tolerance), and the score, the
-// largest of them. Fixed size, allocation-free, never NaN (docs/detection.md).
+// each divided by its tolerance (1 = at tolerance), and the score,
+// max(√(norm² + dip²), gradient, correlation). Fixed size, allocation-free, never NaN (docs/detection.md).
 #pragma once
 
 #include <cstdint>

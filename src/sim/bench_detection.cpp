@@ -34,7 +34,7 @@ double dip_deg(const Vec3& b, const double* accel) {
 
 const char* bench_detector_name(int d) {
   static const char* const names[kDetectorCount] = {
-      "norm", "dip", "gradient", "correlation", "combined (max)", "combined (rss)", "max(nd-rss,g,c)",
+      "norm", "dip", "gradient", "correlation", "combined", "rss of four", "max of four",
       "1-mag norm/dip", "paper rho"};
   return d >= 0 && d < kDetectorCount ? names[d] : "?";
 }
@@ -151,9 +151,9 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
         flag[kDetectCombined] = (y.status & SKEWMAG_OUT_DISTURBED) != 0;
         flag[kDetectRss] = std::sqrt(rss) > c.detect_threshold;
         {
-          const double nd = std::hypot(y.evidence[SKEWMAG_EVIDENCE_NORM], y.evidence[SKEWMAG_EVIDENCE_DIP]);
-          const double g = y.evidence[SKEWMAG_EVIDENCE_GRADIENT], k = y.evidence[SKEWMAG_EVIDENCE_CORRELATION];
-          flag[kDetectCone] = std::max(nd, std::max(g, k)) > c.detect_threshold;
+          double mx = 0.0;
+          for (int i = 0; i < SKEWMAG_EVIDENCE_COUNT; ++i) mx = std::max(mx, y.evidence[i]);
+          flag[kDetectMax] = mx > c.detect_threshold;
         }
         // Sensor 0 alone, as a single-magnetometer filter would see it.
         const Vec3 m0(r.field_ut[0][0], r.field_ut[0][1], r.field_ut[0][2]);

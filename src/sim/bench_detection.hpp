@@ -20,9 +20,9 @@ enum BenchDetector : int {
   kDetectDip,
   kDetectGradient,
   kDetectCorrelation,
-  kDetectCombined,        // the library's SKEWMAG_OUT_DISTURBED
+  kDetectCombined,        // the library's SKEWMAG_OUT_DISTURBED: max(rss(norm, dip), gradient, correlation)
   kDetectRss,             // root-sum-square of the available evidence instead of the max
-  kDetectCone,            // max(rss(norm, dip), gradient, correlation)
+  kDetectMax,             // the largest single evidence instead
   kDetectSingleNormDip,   // baseline: sensor 0 alone, norm off > 10 % or dip off > 10°
   kDetectPaperRho,        // baseline: the paper's ρ alone, min over sensors and axes < 0.5, ungated
   kDetectorCount
