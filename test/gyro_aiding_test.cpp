@@ -94,8 +94,10 @@ TEST(GyroAiding, HoldsTheHeadingThroughAFlaggedInterval) {
   EXPECT_GT(o.heading_sigma_deg, sigma_before);
   // The reported σ covers the error it accumulated.
   EXPECT_LT(std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)), 3.0 * o.heading_sigma_deg + 0.5);
-  // Clean again: the magnetometer corrects, the source is the fusion again.
-  o = b.step(false, 0.0);
+  // Clean again: the magnetometer corrects once it has stayed clean for the
+  // settle time, and the source is the fusion again.
+  for (int i = 0; i < 90; ++i) ASSERT_EQ(b.step(false, 0.0).heading_source, SKEWMAG_HEADING_GYRO);
+  for (int i = 0; i < 20; ++i) o = b.step(false, 0.0);
   EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_FUSION);
 }
 

@@ -30,6 +30,9 @@ void GyroAiding::reset() {
   bias_dps_ = 0.0;
   p_[0][0] = p_[0][1] = p_[1][0] = p_[1][1] = 0.0;
   refused_s_ = 0.0;
+  clean_s_ = 0.0;
+  t_seen_ = 0.0;
+  seen_ = false;
   last_ = Written{};
 }
 
@@ -61,6 +64,8 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o) {
   if (!in.has_gyro) {
     // Without a rate the stage steps aside; it starts afresh when one returns.
     running_ = false;
+    seen_ = false;
+    clean_s_ = 0.0;
     return;
   }
   const double rate = vertical_rate_dps(in.gyro_rad_s, in.has_accel ? in.accel : nullptr);
@@ -73,13 +78,22 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o) {
   if (o.heading_source == SKEWMAG_HEADING_DIPOLE) {
     clean = !(st & SKEWMAG_OUT_UNOBSERVABLE);
     usable = valid && clean;
-    if (std::isfinite(o.heading_sigma_deg) && o.heading_sigma_deg > 0.0)
-      r = std::fmax(o.heading_sigma_deg * o.heading_sigma_deg, 1e-4);
+    // The tracker's σ is per update and its errors are as correlated in time
+    // as the fused heading's, so it scales R the way 1° scales r_mag_.
+    if (std::isfinite(o.heading_sigma_deg) && o.heading_sigma_deg > 1.0)
+      r = r_mag_ * o.heading_sigma_deg * o.heading_sigma_deg;
   } else if (o.heading_source == SKEWMAG_HEADING_FUSION) {
     clean = !(st & SKEWMAG_OUT_DISTURBED);
     usable = valid && clean;
   }
   const double z = o.magnetic_heading_deg;
+  // The clean streak, over the time between sample sets (a gap restarts it).
+  const double step = seen_ ? in.t - t_seen_ : 0.0;
+  seen_ = true;
+  t_seen_ = in.t;
+  if (usable && step >= 0.0 && step <= kMaxGapS) clean_s_ += step;
+  else clean_s_ = 0.0;
+  if (clean_s_ < kSettleS) usable = false;
 
   double dt = 0.0;
   if (running_) {
@@ -111,6 +125,9 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o) {
         const double k0 = p_[0][0] / s, k1 = p_[0][1] / s;
         psi_deg_ = wrap_deg(psi_deg_ + k0 * nu);
         bias_dps_ += k1 * nu;  // P_ψb < 0 carries the sign of ψ̇ = rate − b
+        // A bias beyond 3σ of its prior is a heading that moved, not a gyro.
+        const double bmax = 3.0 * std::sqrt(p0_bias_);
+        bias_dps_ = std::fmax(-bmax, std::fmin(bmax, bias_dps_));
         const double q00 = (1.0 - k0) * p_[0][0];
         const double q01 = (1.0 - k0) * p_[0][1];
         const double q11 = p_[1][1] - k1 * p_[0][1];

@@ -7,7 +7,8 @@
 //     detector did not set SKEWMAG_OUT_DISTURBED;
 //   - METHOD_DIPOLE's compensated heading (source DIPOLE) even while
 //     DISTURBED, unless the tracker set SKEWMAG_OUT_UNOBSERVABLE, weighted by
-//     the tracker's own heading_sigma_deg;
+//     the fused heading's R times the tracker's own heading_sigma_deg² (in
+//     °², when above 1);
 // and never a HELD heading. A correction that disagrees with the prediction
 // by more than kGateDeg plus kGateSigma of the prediction's σ is refused as
 // well (a disturbance the detector missed); only while the detector keeps saying "clean" for
@@ -32,6 +33,11 @@ class GyroAiding {
   static constexpr double kGateSigma = 3.0;
   // Refusals while the detector says clean before the heading is re-seeded.
   static constexpr double kRecoveryS = 10.0;
+  // A correction is taken only after its source has been called clean (and
+  // valid) for this long without a break: the detector's evidence lags the
+  // onset of a disturbance and is thin while its windows fill, and one
+  // wrongly taken stretch teaches the filter a wrong bias.
+  static constexpr double kSettleS = 1.0;
   // A gap longer than this between gyro samples restarts the filter (the rate
   // in between is unknown).
   static constexpr double kMaxGapS = 1.0;
@@ -79,6 +85,9 @@ class GyroAiding {
   double bias_dps_ = 0.0;
   double p_[2][2] = {{0, 0}, {0, 0}};
   double refused_s_ = 0.0;  // refused corrections while the detector said clean
+  double clean_s_ = 0.0;    // how long the correction source has been clean and valid
+  double t_seen_ = 0.0;     // time of the previous sample set with a gyro
+  bool seen_ = false;
 
   // What the latest update() wrote (applied == false: it left o alone).
   struct Written {

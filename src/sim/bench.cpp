@@ -70,6 +70,9 @@ skewmag_status run_accuracy_bench(const BenchOptions& o, BenchResult* out, io::P
         records.push_back(rec);
         return true;
       });
+      skewmag_calibration cal[SKEWMAG_MAX_SENSORS];
+      for (int k = 0; k < geometry.sensors; ++k) cal[k] = exact_calibration(spec, seed, k);
+      const skewmag_calibration* cals = o.calibrated ? cal : nullptr;
       for (const io::Record& rec : records) {
         dist_sq += rec.disturbance_ref_ut * rec.disturbance_ref_ut;
         ++dist_n;
@@ -78,7 +81,7 @@ skewmag_status run_accuracy_bench(const BenchOptions& o, BenchResult* out, io::P
       for (std::size_t m = 0; m < methods.size(); ++m) {
         if (methods[m].ahrs_baseline) {
           io::HeadingErrorStats s;
-          if ((st = run_ahrs_baseline(records, geometry, nullptr, AhrsBaselineParams{}, &s)) != SKEWMAG_OK)
+          if ((st = run_ahrs_baseline(records, geometry, cals, AhrsBaselineParams{}, &s)) != SKEWMAG_OK)
             return st;
           bs.per_method[m].merge(s);
           if (it.clean) r.clean[m].merge(s);
@@ -87,6 +90,7 @@ skewmag_status run_accuracy_bench(const BenchOptions& o, BenchResult* out, io::P
         }
         io::ReplayOptions ro;
         ro.use_gyro = methods[m].gyro;
+        ro.calibrations = cals;
         ro.method = methods[m].method;
         ro.window = methods[m].window;
         ro.geometry = geometry;

@@ -33,6 +33,10 @@ struct BenchOptions {
   std::vector<std::string> perturbed = {"turntable-magnet", "magnet-pass", "ferromagnetic"};
   // Reported per scenario but not pooled into Table II's columns.
   std::vector<std::string> extra = {"corridor", "magnet-left"};
+  // Every method's sensors get their exact static calibration
+  // (exact_calibration: what a perfect fit leaves is the dynamic bias and the
+  // noise); false (default) replays them uncalibrated, as Table II.
+  bool calibrated = false;
 };
 
 struct BenchScenario {

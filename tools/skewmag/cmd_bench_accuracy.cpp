@@ -19,13 +19,15 @@ namespace sim = skewmag::sim;
 void usage(std::FILE* to) {
   std::fprintf(to,
                "usage: skewmag bench-accuracy [--seed N] [--runs N] [--duration S]\n"
-               "                              [--geometry paper|tetrahedron|GEOMETRY_FILE]\n\n"
+               "                              [--geometry paper|tetrahedron|GEOMETRY_FILE] [--calibrated]\n\n"
                "Simulates the standard scenarios (runs seeds N, N+1, ... each; default seed 1,\n"
                "3 runs), replays raw, kalman and correlation (lambda 10 and 50) through the\n"
                "library and prints heading RMSEs shaped like the paper's Table II:\n"
                "'no perturbation' pools turntable-clean, 'with perturbation' pools\n"
                "turntable-magnet, magnet-pass and ferromagnetic. A per-scenario table\n"
-               "(with the corridor) follows.\n");
+               "(with the corridor and magnet-left) follows. --calibrated: every method's\n"
+               "sensors get their exact static calibration (the simulator's gain and bias\n"
+               "inverted), so only the dynamic bias and the noise remain.\n");
 }
 
 int run_bench_accuracy(int argc, char** argv) {
@@ -62,6 +64,8 @@ int run_bench_accuracy(int argc, char** argv) {
       }
       o.duration_s = d;
       ++i;
+    } else if (!std::strcmp(a, "--calibrated")) {
+      o.calibrated = true;
     } else if (!std::strcmp(a, "--geometry") && v) {
       o.geometry = v;
       ++i;
@@ -84,8 +88,8 @@ int run_bench_accuracy(int argc, char** argv) {
     return 1;
   }
   const auto& methods = sim::bench_methods();
-  std::printf("Heading RMSE in degrees (Table II shape). geometry %s, seeds %llu..%llu, %d run(s) per scenario\n\n",
-              o.geometry.c_str(), static_cast<unsigned long long>(o.seed),
+  std::printf("Heading RMSE in degrees (Table II shape). geometry %s%s, seeds %llu..%llu, %d run(s) per scenario\n\n",
+              o.geometry.c_str(), o.calibrated ? ", sensors calibrated exactly" : ", sensors uncalibrated", static_cast<unsigned long long>(o.seed),
               static_cast<unsigned long long>(o.seed + static_cast<std::uint64_t>(o.runs) - 1), o.runs);
   std::printf("%-22s | %-21s | %-21s\n", "", "No Perturbation", "With Perturbation");
   std::printf("%-22s | %10s %10s | %10s %10s\n", "Heading Estimation", "ours", "paper", "ours", "paper");
