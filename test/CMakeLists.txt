@@ -49,4 +49,10 @@ endif()
 if(TARGET skewmag_cli)
   add_test(NAME cli.replay_calibration COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay_calibration.sh
     $<TARGET_FILE:skewmag_cli> ${CMAKE_CURRENT_BINARY_DIR}/replay_calibration)
+  # Disturbance detection against the issue-9 targets on short runs of the
+  # turntable scenarios (docs/detection.md): exit 3 when they are missed.
+  add_test(NAME cli.bench_detection COMMAND skewmag_cli bench-detection --duration 40
+    --scenario turntable-clean --scenario turntable-magnet --scenario magnet-pass --scenario ferromagnetic
+    --check-tp 0.95 --check-fp 0.02)
+  set_tests_properties(cli.bench_detection PROPERTIES TIMEOUT 120)
 endif()

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <functional>
 #include <string>
@@ -122,7 +123,8 @@ TEST(BadInput, NullPointers) {
   skewmag_fusion_config c = config(3, 10, SKEWMAG_METHOD_CORRELATION);
   size_t size, align;
   skewmag_fusion* f = nullptr;
-  EXPECT_EQ(skewmag_fusion_config_default(nullptr), SKEWMAG_ERR_NULL);
+  EXPECT_EQ((skewmag_fusion_config_default)(nullptr), SKEWMAG_ERR_NULL);
+  EXPECT_EQ(skewmag_fusion_config_default_sized(nullptr, sizeof c), SKEWMAG_ERR_NULL);
   EXPECT_EQ(skewmag_fusion_config_check(nullptr), SKEWMAG_ERR_NULL);
   EXPECT_EQ(skewmag_calibration_default(nullptr), SKEWMAG_ERR_NULL);
   EXPECT_EQ(skewmag_fusion_size(nullptr, &size, &align), SKEWMAG_ERR_NULL);
@@ -403,3 +405,30 @@ TEST(ApiTable, VersionOneAndUnknown) {
 }
 
 }  // namespace
+
+// 1.0 hosts own a smaller config and never set struct_size before calling
+// skewmag_fusion_config_default: the 1.0 entry point writes only that part.
+TEST(StructSize, ConfigDefaultWritesOnlyWhatTheCallerOwns) {
+  const std::size_t v1 = offsetof(skewmag_fusion_config, position_m);
+  unsigned char buf[sizeof(skewmag_fusion_config) + 64];
+  std::memset(buf, 0xA5, sizeof buf);
+  auto* c = reinterpret_cast<skewmag_fusion_config*>(buf);
+  ASSERT_EQ((skewmag_fusion_config_default)(c), SKEWMAG_OK);
+  EXPECT_EQ(c->struct_size, v1);
+  for (std::size_t i = v1; i < sizeof buf; ++i) ASSERT_EQ(buf[i], 0xA5) << "byte " << i;
+  EXPECT_EQ(skewmag_fusion_config_check(c), SKEWMAG_OK);
+
+  std::memset(buf, 0xA5, sizeof buf);
+  ASSERT_EQ(skewmag_fusion_config_default_sized(c, sizeof(skewmag_fusion_config) + 16), SKEWMAG_OK);
+  EXPECT_EQ(c->struct_size, sizeof(skewmag_fusion_config) + 16);
+  for (std::size_t i = sizeof(skewmag_fusion_config); i < sizeof(skewmag_fusion_config) + 16; ++i)
+    ASSERT_EQ(buf[i], 0) << "byte " << i;
+  for (std::size_t i = sizeof(skewmag_fusion_config) + 16; i < sizeof buf; ++i) ASSERT_EQ(buf[i], 0xA5);
+  EXPECT_EQ(skewmag_fusion_config_check(c), SKEWMAG_OK);
+  EXPECT_EQ(skewmag_fusion_config_default_sized(c, v1 - 8), SKEWMAG_ERR_STRUCT_SIZE);
+
+  skewmag_fusion_config full;
+  skewmag_fusion_config_default(&full);  // the macro: the full size
+  EXPECT_EQ(full.struct_size, sizeof full);
+  EXPECT_EQ(full.detection, 1u);
+}

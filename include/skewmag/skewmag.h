@@ -194,6 +194,14 @@ typedef enum skewmag_method {
   SKEWMAG_METHOD_KALMAN = 1,
   /* The paper's correlation-weighted fusion (Eq. 5, 7, 11-15). */
   SKEWMAG_METHOD_CORRELATION = 2,
+  /* Since 1.1. Gradient compensation beyond the paper: the field at each
+   * sensor's position is modelled as the Earth's (uniform, of the reference
+   * intensity and inclination) plus a near point dipole, and heading and
+   * dipole are estimated together over time (docs/compensation.md). Needs
+   * sensor positions (position_m) that are not all equal. Falls back to the
+   * correlation fusion while the dipole is not observable and says so
+   * (skewmag_output.heading_source). */
+  SKEWMAG_METHOD_DIPOLE = 3,
   SKEWMAG_METHOD_MAX_ENUM = 0x7FFFFFFF
 } skewmag_method;
 
@@ -244,11 +252,88 @@ typedef struct skewmag_fusion_config {
    * with determinant +1. Default: SKEWMAG_MOUNTING_PAPER for n = 3,
    * SKEWMAG_MOUNTING_TETRAHEDRON otherwise. Rows k >= n are ignored. */
   double mounting[SKEWMAG_MAX_SENSORS][9];
+
+  /* ---- since 1.1: where the sensors are, and what the Earth's field is ---- */
+  /* Sensor k's position on the platform, metres, platform frame, from a
+   * fixed point of the platform (its centre is the natural choice: outputs
+   * that name a position are relative to the same point). Finite, each
+   * |component| <= 10 m. Default all zero, meaning "unknown": the gradient
+   * evidence is then off and METHOD_DIPOLE is refused. */
+  double position_m[SKEWMAG_MAX_SENSORS][3];
+  /* The undisturbed field here: total intensity in µT and inclination in
+   * degrees (positive when the field points below the horizon, as in the
+   * northern hemisphere), e.g. from skewmag_geomag_evaluate (total_nt / 1000
+   * and inclination_deg). reference_field_ut = 0 (the default) means
+   * unknown: the norm and dip evidence are then off. Otherwise
+   * reference_field_ut in [1, 200] and reference_inclination_deg in [-90, 90]. */
+  double reference_field_ut;
+  double reference_inclination_deg;
+  /* Disturbance detection: 1 (default) computes the evidence, the score and
+   * the SKEWMAG_OUT_DISTURBED flag on every update; 0 leaves them 0. */
+  uint32_t detection;
+  uint32_t reserved1;          /* must be 0 */
+  /* The flag is set when disturbance_score exceeds this; > 0, default 1. */
+  double detect_threshold;
+  /* ---- since 1.1: the detector's tolerances (docs/detection.md says how
+   * the defaults were calibrated). Each evidence is its deviation divided by
+   * its tolerance, so 1 = at tolerance. All finite and > 0. */
+  /* |mean calibrated field| − reference_field_ut, µT. Default 1. */
+  double norm_tolerance_ut;
+  /* Dip of the mean field − reference_inclination_deg, degrees. Default 2. */
+  double dip_tolerance_deg;
+  /* RMS over the sensors of their (smoothed) difference from the sensors'
+   * mean field vector, µT: the residual of a uniform-field fit. Default 0.7. */
+  double gradient_tolerance_ut;
+  /* 1 − the lowest joint correlation ρ (Eq. 14) on an axis that moved in the
+   * window, dimensionless, <= 1. Default 0.9. */
+  double correlation_tolerance;
+  /* Norm, dip and gradient deviations are smoothed by an exponential moving
+   * average over this many samples (1 = none; latency about this many
+   * samples). 1..1000, default 5. */
+  uint32_t detect_smoothing;
+  uint32_t reserved2;          /* must be 0 */
+  /* ---- since 1.1: gyroscope aiding (docs/gyro.md), used on the sample sets
+   * that carry a rate (has_gyro). An error-state Kalman filter over the
+   * heading and the bias of the rate about the vertical: the gyro propagates
+   * the heading on every such set and the magnetometer heading corrects it
+   * only where the detector allows (not SKEWMAG_OUT_DISTURBED, or
+   * METHOD_DIPOLE's compensated heading while it is observable).
+   * heading_sigma_deg then comes from its covariance. */
+  /* 1 (default): aid with the gyro when a sample set has one; 0: ignore it. */
+  uint32_t gyro_aiding;
+  uint32_t reserved3;          /* must be 0 */
+  /* Rate noise density (angle random walk), °/s/√Hz; (0, 10]. Default 0.01
+   * (MPU-9250 class). */
+  double gyro_noise_dps_rthz;
+  /* Bias instability, modelled as a rate random walk, °/s/√s; (0, 10].
+   * Default 0.002. */
+  double gyro_bias_walk_dps_rts;
+  /* 1σ of the bias about the vertical when aiding (re)starts, °/s; (0, 50].
+   * Default 1 (a gyro calibrated at rest; a few °/s for an uncalibrated one). */
+  double gyro_bias_sigma_dps;
+  /* 1σ of one update's magnetometer heading as a correction of the gyro's,
+   * degrees, as if independent from update to update; (0, 90]. The heading
+   * errors of a magnetometer are not white (slow biases, heading-dependent
+   * residuals), so this is their σ scaled up by √(2·correlation time ·
+   * update rate). Larger: a slower, smoother correction. Default 10 (about
+   * 1° correlated over 0.5 s at 100 Hz; docs/gyro.md). */
+  double gyro_mag_sigma_deg;
 } skewmag_fusion_config;
 
-/* Fills *config with the defaults above for n = 3 and sets struct_size.
- * Errors: ERR_NULL. */
+/* Fills the first `size` bytes of *config with the defaults above for n = 3
+ * and sets struct_size = size; bytes past the struct this library knows are
+ * zeroed. Writes nothing beyond `size`. Since 1.1; the macro below makes
+ * skewmag_fusion_config_default(&c) call it with sizeof c.
+ * Errors: ERR_NULL; ERR_STRUCT_SIZE for a size below the 1.0 struct's. */
+SKEWMAG_API skewmag_status skewmag_fusion_config_default_sized(skewmag_fusion_config *config,
+                                                                size_t size);
+/* The 1.0 entry point, kept for hosts built against 1.0 (whose struct is
+ * smaller and who do not set struct_size first): fills only the 1.0 part of
+ * the struct and sets struct_size to its size, so the fields added since
+ * take their defaults inside the library. Errors: ERR_NULL. */
 SKEWMAG_API skewmag_status skewmag_fusion_config_default(skewmag_fusion_config *config);
+#define skewmag_fusion_config_default(config) \
+  skewmag_fusion_config_default_sized((config), sizeof *(config))
 
 /* Validates a configuration without creating anything. Errors: ERR_NULL,
  * ERR_STRUCT_SIZE, ERR_OUT_OF_RANGE, ERR_NOT_FINITE, ERR_NOT_ORTHONORMAL,
@@ -301,6 +386,11 @@ typedef struct skewmag_sample_set {
   uint32_t has_accel;     /* 1: accel is given and used for tilt; 0: level */
   uint32_t reserved0;     /* must be 0 */
   double accel[3];        /* specific force, m/s², platform frame; finite, non-zero */
+
+  /* ---- since 1.1 ---- */
+  uint32_t has_gyro;      /* 1: gyro_rad_s is given (see gyroscope aiding); 0: none */
+  uint32_t reserved1;     /* must be 0 */
+  double gyro_rad_s[3];   /* angular rate, rad/s, platform frame FRD; finite */
 } skewmag_sample_set;
 
 /* Status bits of an output. */
@@ -315,6 +405,30 @@ typedef struct skewmag_sample_set {
 #define SKEWMAG_OUT_AXIS_QUIET_Y 0x40u  /*   that axis got equal weights    */
 #define SKEWMAG_OUT_AXIS_QUIET_Z 0x80u
 #define SKEWMAG_OUT_TILT_COMPENSATED 0x100u /* accel was used */
+/* Since 1.1. */
+#define SKEWMAG_OUT_DISTURBED 0x200u     /* disturbance_score > detect_threshold */
+#define SKEWMAG_OUT_SOURCE_TRACKED 0x400u /* source_position_m / source_moment_am2 hold
+                                            a near source's current estimate */
+#define SKEWMAG_OUT_GYRO_AIDED 0x800u    /* the gyro propagated the heading */
+#define SKEWMAG_OUT_UNOBSERVABLE 0x1000u /* METHOD_DIPOLE could not separate the
+                                            source from the Earth's field now */
+
+/* Where the reported heading came from (skewmag_output.heading_source). */
+typedef enum skewmag_heading_source {
+  SKEWMAG_HEADING_FUSION = 0,   /* the configured method's fused field */
+  SKEWMAG_HEADING_DIPOLE = 1,   /* METHOD_DIPOLE's joint heading-and-source estimate */
+  SKEWMAG_HEADING_GYRO = 2,     /* propagated by the gyro through a disturbance */
+  SKEWMAG_HEADING_HELD = 3,     /* nothing trustworthy: the last good heading, its
+                                   uncertainty growing */
+  SKEWMAG_HEADING_SOURCE_MAX_ENUM = 0x7FFFFFFF
+} skewmag_heading_source;
+
+/* Indices of skewmag_output.evidence. */
+#define SKEWMAG_EVIDENCE_NORM 0        /* sensors' field norms vs reference_field_ut */
+#define SKEWMAG_EVIDENCE_DIP 1         /* dip angle vs reference_inclination_deg */
+#define SKEWMAG_EVIDENCE_GRADIENT 2    /* disagreement between sensors at different positions */
+#define SKEWMAG_EVIDENCE_CORRELATION 3 /* the paper's joint correlations */
+#define SKEWMAG_EVIDENCE_COUNT 4
 
 typedef struct skewmag_output {
   uint32_t struct_size;   /* sizeof(skewmag_output), set by the caller */
@@ -336,6 +450,24 @@ typedef struct skewmag_output {
   double joint_correlation[SKEWMAG_MAX_SENSORS][3];
   uint32_t valid_mask;    /* bit k set: sensor k was valid in this set */
   uint32_t used_mask;     /* bit k set: sensor k contributed to the heading */
+
+  /* ---- since 1.1 ---- */
+  /* 1σ uncertainty of heading_deg, degrees (finite; grows while held). */
+  double heading_sigma_deg;
+  /* How strongly the evidence says the field is not the Earth's alone:
+   * 0 = consistent with the Earth's field; SKEWMAG_OUT_DISTURBED is set above
+   * the configured detect_threshold (docs/detection.md). 0 when detection is off. */
+  double disturbance_score;
+  /* Each evidence on its own, scaled so that 1 is its tolerance; 0 where
+   * evidence_mask says it was not available (no reference, no positions...). */
+  double evidence[SKEWMAG_EVIDENCE_COUNT];
+  uint32_t evidence_mask;  /* bit i set: evidence[i] was computed */
+  skewmag_heading_source heading_source;
+  /* The tracked near source (valid with SKEWMAG_OUT_SOURCE_TRACKED, else 0):
+   * its position relative to the platform's reference point and its dipole
+   * moment, both in the platform frame, in m and A·m². */
+  double source_position_m[3];
+  double source_moment_am2[3];
 } skewmag_output;
 
 /* ------------------------------------------------------------------------ */
@@ -536,6 +668,8 @@ typedef struct skewmag_api {
   skewmag_status (*geomag_evaluate)(const skewmag_geomag_model *model, double latitude_deg, double longitude_deg, double height_km, double decimal_year, skewmag_geomag_field *out);
   skewmag_status (*geomag_decimal_year)(int32_t year, int32_t month, int32_t day, double *decimal_year);
   skewmag_status (*geomag_apply_declination)(const skewmag_geomag_field *field, skewmag_fusion_config *config);
+  /* since 1.1 (present when struct_size covers them) */
+  skewmag_status (*fusion_config_default_sized)(skewmag_fusion_config *config, size_t size);
 } skewmag_api;
 
 /* The table for `version` (1 ..= SKEWMAG_API_VERSION of the loaded library),

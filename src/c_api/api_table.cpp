@@ -98,6 +98,8 @@ static const skewmag_api kApiV1 = {
     skewmag_geomag_evaluate,
     skewmag_geomag_decimal_year,
     skewmag_geomag_apply_declination,
+    // since 1.1
+    skewmag_fusion_config_default_sized,
 };
 
 const skewmag_api* skewmag_get_api(uint32_t version) {

@@ -25,6 +25,12 @@
 
 namespace skewmag::capi {
 
+// The sizes of the growable structs as version 1.0 released them: a caller's
+// struct_size below these is refused; fields past them take defaults.
+constexpr std::size_t kConfigSizeV1 = offsetof(skewmag_fusion_config, position_m);
+constexpr std::size_t kSampleSizeV1 = offsetof(skewmag_sample_set, has_gyro);
+constexpr std::size_t kOutputSizeV1 = offsetof(skewmag_output, heading_sigma_deg);
+
 inline bool is_finite(double v) { return std::isfinite(v); }
 inline bool all_finite(const double* v, int n) {
   for (int i = 0; i < n; ++i)

@@ -30,7 +30,6 @@ constexpr std::uint32_t kMagic = 0x534B4346u;  // "SKCF"
 constexpr std::size_t kFitConfigSizeV1 = sizeof(skewmag_calibration_fit_config);
 constexpr std::size_t kFitResultSizeV1 = sizeof(skewmag_calibration_fit_result);
 constexpr std::size_t kCalibrationSizeV1 = sizeof(skewmag_calibration);
-constexpr std::size_t kSampleSizeV1 = sizeof(skewmag_sample_set);
 
 sc::Mat3 from_rowmajor(const double* m) {
   sc::Mat3 r;

@@ -29,10 +29,7 @@ constexpr std::uint32_t kMagic = 0x534B4D46u;  // "SKMF"
 using namespace skewmag::capi;
 
 // First released sizes: a struct_size below these is refused.
-constexpr std::size_t kConfigSizeV1 = sizeof(skewmag_fusion_config);
 constexpr std::size_t kCalibrationSizeV1 = sizeof(skewmag_calibration);
-constexpr std::size_t kSampleSizeV1 = sizeof(skewmag_sample_set);
-constexpr std::size_t kOutputSizeV1 = sizeof(skewmag_output);
 
 Mat3 mat_from_rowmajor(const double* m) {
   Mat3 r;
@@ -55,13 +52,13 @@ skewmag_status read_config(const skewmag_fusion_config* config, sf::Settings* ou
   copy_in(config, &c);
 
   if (c.method != SKEWMAG_METHOD_RAW && c.method != SKEWMAG_METHOD_KALMAN &&
-      c.method != SKEWMAG_METHOD_CORRELATION)
+      c.method != SKEWMAG_METHOD_CORRELATION && c.method != SKEWMAG_METHOD_DIPOLE)
     return SKEWMAG_ERR_INVALID_ARGUMENT;
   if (c.scalar != SKEWMAG_SCALAR_DOUBLE && c.scalar != SKEWMAG_SCALAR_FLOAT)
     return SKEWMAG_ERR_INVALID_ARGUMENT;
   if (c.joint_form != SKEWMAG_JOINT_TEXTBOOK && c.joint_form != SKEWMAG_JOINT_PRINTED)
     return SKEWMAG_ERR_INVALID_ARGUMENT;
-  if (c.reserved0 != 0) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (c.reserved0 != 0 || c.reserved1 != 0 || c.detection > 1) return SKEWMAG_ERR_INVALID_ARGUMENT;
   if (c.sensor_count < 2 || c.sensor_count > SKEWMAG_MAX_SENSORS) return SKEWMAG_ERR_OUT_OF_RANGE;
   if (c.window < SKEWMAG_WINDOW_MIN || c.window > SKEWMAG_WINDOW_MAX) return SKEWMAG_ERR_OUT_OF_RANGE;
   if (c.raw_sensor >= c.sensor_count) return SKEWMAG_ERR_OUT_OF_RANGE;
@@ -78,12 +75,47 @@ skewmag_status read_config(const skewmag_fusion_config* config, sf::Settings* ou
     if (st != SKEWMAG_OK) return st;
   }
   if (c.joint_form == SKEWMAG_JOINT_PRINTED && c.sensor_count != 3) return SKEWMAG_ERR_UNSUPPORTED;
+  bool positions_known = false;
+  for (std::uint32_t k = 0; k < c.sensor_count; ++k) {
+    if (!all_finite(c.position_m[k], 3)) return SKEWMAG_ERR_NOT_FINITE;
+    for (int i = 0; i < 3; ++i) {
+      if (std::fabs(c.position_m[k][i]) > 10.0) return SKEWMAG_ERR_OUT_OF_RANGE;
+      if (c.position_m[k][i] != c.position_m[0][i]) positions_known = true;
+    }
+  }
+  const double geo[] = {c.reference_field_ut, c.reference_inclination_deg, c.detect_threshold};
+  if (!all_finite(geo, 3)) return SKEWMAG_ERR_NOT_FINITE;
+  if (c.reference_field_ut != 0.0 && !(c.reference_field_ut >= 1.0 && c.reference_field_ut <= 200.0))
+    return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (c.reference_inclination_deg < -90.0 || c.reference_inclination_deg > 90.0)
+    return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (!(c.detect_threshold > 0.0)) return SKEWMAG_ERR_OUT_OF_RANGE;
+  const double tol[] = {c.norm_tolerance_ut, c.dip_tolerance_deg, c.gradient_tolerance_ut,
+                        c.correlation_tolerance};
+  if (!all_finite(tol, 4)) return SKEWMAG_ERR_NOT_FINITE;
+  for (double t : tol)
+    if (!(t > 0.0)) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (c.correlation_tolerance > 1.0) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (c.detect_smoothing < 1 || c.detect_smoothing > 1000) return SKEWMAG_ERR_OUT_OF_RANGE;
+  if (c.reserved2 != 0) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (c.gyro_aiding > 1 || c.reserved3 != 0) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  const double gyro[] = {c.gyro_noise_dps_rthz, c.gyro_bias_walk_dps_rts, c.gyro_bias_sigma_dps,
+                         c.gyro_mag_sigma_deg};
+  if (!all_finite(gyro, 4)) return SKEWMAG_ERR_NOT_FINITE;
+  if (!(c.gyro_noise_dps_rthz > 0.0 && c.gyro_noise_dps_rthz <= 10.0) ||
+      !(c.gyro_bias_walk_dps_rts > 0.0 && c.gyro_bias_walk_dps_rts <= 10.0) ||
+      !(c.gyro_bias_sigma_dps > 0.0 && c.gyro_bias_sigma_dps <= 50.0) ||
+      !(c.gyro_mag_sigma_deg > 0.0 && c.gyro_mag_sigma_deg <= 90.0))
+    return SKEWMAG_ERR_OUT_OF_RANGE;
+  // The dipole model lives on the differences between sensor positions.
+  if (c.method == SKEWMAG_METHOD_DIPOLE && !positions_known) return SKEWMAG_ERR_INVALID_ARGUMENT;
 
   {
     sf::Settings s;
-    s.method = c.method == SKEWMAG_METHOD_RAW      ? sf::Method::Raw
-               : c.method == SKEWMAG_METHOD_KALMAN ? sf::Method::Kalman
-                                                   : sf::Method::Correlation;
+    s.method = c.method == SKEWMAG_METHOD_RAW           ? sf::Method::Raw
+               : c.method == SKEWMAG_METHOD_KALMAN      ? sf::Method::Kalman
+               : c.method == SKEWMAG_METHOD_CORRELATION ? sf::Method::Correlation
+                                                        : sf::Method::Dipole;
     s.use_float = c.scalar == SKEWMAG_SCALAR_FLOAT;
     s.sensors = static_cast<int>(c.sensor_count);
     s.window = static_cast<int>(c.window);
@@ -98,6 +130,23 @@ skewmag_status read_config(const skewmag_fusion_config* config, sf::Settings* ou
     for (int k = 0; k < sf::kMaxSensors; ++k)
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) s.mounting[k][i][j] = c.mounting[k][i * 3 + j];
+    for (int k = 0; k < sf::kMaxSensors; ++k)
+      for (int i = 0; i < 3; ++i) s.position_m[k][i] = c.position_m[k][i];
+    s.positions_known = positions_known;
+    s.reference_field_ut = c.reference_field_ut;
+    s.reference_inclination_deg = c.reference_inclination_deg;
+    s.detection = c.detection != 0;
+    s.detect_threshold = c.detect_threshold;
+    s.norm_tolerance_ut = c.norm_tolerance_ut;
+    s.dip_tolerance_deg = c.dip_tolerance_deg;
+    s.gradient_tolerance_ut = c.gradient_tolerance_ut;
+    s.correlation_tolerance = c.correlation_tolerance;
+    s.detect_smoothing = static_cast<int>(c.detect_smoothing);
+    s.gyro_aiding = c.gyro_aiding != 0;
+    s.gyro_noise_dps_rthz = c.gyro_noise_dps_rthz;
+    s.gyro_bias_walk_dps_rts = c.gyro_bias_walk_dps_rts;
+    s.gyro_bias_sigma_dps = c.gyro_bias_sigma_dps;
+    s.gyro_mag_sigma_deg = c.gyro_mag_sigma_deg;
     if (!sf::Fusion::supported(s)) return SKEWMAG_ERR_UNSUPPORTED;  // left out of a firmware build
     if (out) *out = s;
   }
@@ -106,9 +155,10 @@ skewmag_status read_config(const skewmag_fusion_config* config, sf::Settings* ou
 
 void write_config(const sf::Settings& s, skewmag_fusion_config* c) {
   skewmag_fusion_config_default(c);
-  c->method = s.method == sf::Method::Raw      ? SKEWMAG_METHOD_RAW
-              : s.method == sf::Method::Kalman ? SKEWMAG_METHOD_KALMAN
-                                               : SKEWMAG_METHOD_CORRELATION;
+  c->method = s.method == sf::Method::Raw           ? SKEWMAG_METHOD_RAW
+              : s.method == sf::Method::Kalman      ? SKEWMAG_METHOD_KALMAN
+              : s.method == sf::Method::Correlation ? SKEWMAG_METHOD_CORRELATION
+                                                    : SKEWMAG_METHOD_DIPOLE;
   c->scalar = s.use_float ? SKEWMAG_SCALAR_FLOAT : SKEWMAG_SCALAR_DOUBLE;
   c->sensor_count = static_cast<std::uint32_t>(s.sensors);
   c->window = static_cast<std::uint32_t>(s.window);
@@ -122,6 +172,22 @@ void write_config(const sf::Settings& s, skewmag_fusion_config* c) {
   for (int k = 0; k < sf::kMaxSensors; ++k)
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) c->mounting[k][i * 3 + j] = s.mounting[k][i][j];
+  for (int k = 0; k < sf::kMaxSensors; ++k)
+    for (int i = 0; i < 3; ++i) c->position_m[k][i] = s.position_m[k][i];
+  c->reference_field_ut = s.reference_field_ut;
+  c->reference_inclination_deg = s.reference_inclination_deg;
+  c->detection = s.detection ? 1u : 0u;
+  c->detect_threshold = s.detect_threshold;
+  c->norm_tolerance_ut = s.norm_tolerance_ut;
+  c->dip_tolerance_deg = s.dip_tolerance_deg;
+  c->gradient_tolerance_ut = s.gradient_tolerance_ut;
+  c->correlation_tolerance = s.correlation_tolerance;
+  c->detect_smoothing = static_cast<std::uint32_t>(s.detect_smoothing);
+  c->gyro_aiding = s.gyro_aiding ? 1u : 0u;
+  c->gyro_noise_dps_rthz = s.gyro_noise_dps_rthz;
+  c->gyro_bias_walk_dps_rts = s.gyro_bias_walk_dps_rts;
+  c->gyro_bias_sigma_dps = s.gyro_bias_sigma_dps;
+  c->gyro_mag_sigma_deg = s.gyro_mag_sigma_deg;
 }
 
 // Handle layout in one block: [skewmag_fusion_s | engine | ring].
@@ -143,8 +209,11 @@ Layout layout_for(const sf::Settings& s) {
 
 bool live(const skewmag_fusion* f) { return f && f->magic == kMagic; }
 
-skewmag_status check_sample(const skewmag_fusion* f, const skewmag_sample_set* in,
-                            skewmag_sample_set* local, const skewmag_sample_set** use) {
+// Every check of a sample set, in the order that decides which error a bad
+// set gets. Out of line: check_sample below runs it only for a set of
+// another struct_size or one its quick test does not accept.
+[[gnu::noinline]] skewmag_status check_sample_exact(const skewmag_fusion* f, const skewmag_sample_set* in,
+                                                    skewmag_sample_set* local, const skewmag_sample_set** use) {
   if (!in) return SKEWMAG_ERR_NULL;
   if (!struct_size_ok(in, in->struct_size, kSampleSizeV1, sizeof(skewmag_sample_set)))
     return SKEWMAG_ERR_STRUCT_SIZE;
@@ -157,7 +226,9 @@ skewmag_status check_sample(const skewmag_fusion* f, const skewmag_sample_set* i
   if (s->sensor_count != static_cast<std::uint32_t>(f->fusion.settings().sensors))
     return SKEWMAG_ERR_SENSOR_COUNT;
   if (!is_finite(s->t)) return SKEWMAG_ERR_NOT_FINITE;
-  if (s->reserved0 != 0 || s->has_accel > 1) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (s->reserved0 != 0 || s->has_accel > 1 || s->reserved1 != 0 || s->has_gyro > 1)
+    return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (s->has_gyro && !all_finite(s->gyro_rad_s, 3)) return SKEWMAG_ERR_NOT_FINITE;
   constexpr std::uint32_t known_flags =
       SKEWMAG_SAMPLE_MISSING | SKEWMAG_SAMPLE_OVERFLOW | SKEWMAG_SAMPLE_STALE;
   for (std::uint32_t k = 0; k < s->sensor_count; ++k)
@@ -171,7 +242,41 @@ skewmag_status check_sample(const skewmag_fusion* f, const skewmag_sample_set* i
   return SKEWMAG_OK;
 }
 
+// The per-update path (issue 8: the C API within 5 % of the engine): a
+// full-size set is accepted in place by one combined test, with the
+// must-be-zero and 0/1 fields and all flags folded into one word and one
+// branch. Anything it does not accept, valid or not, goes to
+// check_sample_exact, so the result and its error code are the same.
+inline skewmag_status check_sample(const skewmag_fusion* f, const skewmag_sample_set* in,
+                                   skewmag_sample_set* local, const skewmag_sample_set** use) {
+  if (in && in->struct_size == sizeof(skewmag_sample_set)) {
+    const std::uint32_t n = in->sensor_count;
+    if (n == static_cast<std::uint32_t>(f->fusion.settings().sensors)) {
+      constexpr std::uint32_t known_flags =
+          SKEWMAG_SAMPLE_MISSING | SKEWMAG_SAMPLE_OVERFLOW | SKEWMAG_SAMPLE_STALE;
+      std::uint32_t flags = 0;
+      for (std::uint32_t k = 0; k < n; ++k) flags |= in->flags[k];
+      const std::uint32_t odd =
+          in->reserved0 | in->reserved1 | ((in->has_accel | in->has_gyro) & ~1u) | (flags & ~known_flags);
+      bool ok = odd == 0 && is_finite(in->t);
+      if (in->has_gyro) ok = ok && all_finite(in->gyro_rad_s, 3);
+      if (in->has_accel) {
+        const double a2 = in->accel[0] * in->accel[0] + in->accel[1] * in->accel[1] + in->accel[2] * in->accel[2];
+        // Finite, non-zero components give a finite a2 > 1e-12 (or overflow,
+        // which the exact path accepts after checking the components).
+        ok = ok && a2 > 1e-12 && a2 <= 1.7976931348623157e308;
+      }
+      if (ok) {
+        *use = in;
+        return SKEWMAG_OK;
+      }
+    }
+  }
+  return check_sample_exact(f, in, local, use);
+}
+
 bool output_size_ok(const skewmag_output* out) {
+  if (out->struct_size == sizeof(skewmag_output)) return true;  // the common case, nothing past it to check
   return struct_size_ok(out, out->struct_size, kOutputSizeV1, sizeof(skewmag_output));
 }
 
@@ -249,8 +354,9 @@ skewmag_status skewmag_rotation_check(const double rotation[9]) {
   SKEWMAG_CATCH_ALL
 }
 
-skewmag_status skewmag_fusion_config_default(skewmag_fusion_config* config) {
-  if (!config) return SKEWMAG_ERR_NULL;
+namespace {
+// The defaults of every field this library knows, into a full struct.
+void config_defaults(skewmag_fusion_config* config) {
   std::memset(static_cast<void*>(config), 0, sizeof *config);
   config->struct_size = sizeof *config;
   config->method = SKEWMAG_METHOD_CORRELATION;
@@ -265,7 +371,36 @@ skewmag_status skewmag_fusion_config_default(skewmag_fusion_config* config) {
   config->kalman_process_noise = 1e-3;
   config->kalman_measurement_noise = 1e-2;
   skewmag_mounting_preset_rotations(SKEWMAG_MOUNTING_PAPER, 3, config->mounting);
+  config->detection = 1;
+  config->detect_threshold = 1.0;
+  config->norm_tolerance_ut = 1.0;
+  config->dip_tolerance_deg = 2.0;
+  config->gradient_tolerance_ut = 0.7;
+  config->correlation_tolerance = 0.9;
+  config->detect_smoothing = 5;
+  config->gyro_aiding = 1;
+  config->gyro_noise_dps_rthz = 0.01;
+  config->gyro_bias_walk_dps_rts = 0.002;
+  config->gyro_bias_sigma_dps = 1.0;
+  config->gyro_mag_sigma_deg = 10.0;
+}
+}  // namespace
+
+skewmag_status skewmag_fusion_config_default_sized(skewmag_fusion_config* config, size_t size) {
+  if (!config) return SKEWMAG_ERR_NULL;
+  if (size < kConfigSizeV1 || size > UINT32_MAX) return SKEWMAG_ERR_STRUCT_SIZE;
+  skewmag_fusion_config full;
+  config_defaults(&full);
+  const std::size_t n = size < sizeof full ? size : sizeof full;
+  std::memcpy(static_cast<void*>(config), &full, n);
+  if (size > n) std::memset(reinterpret_cast<unsigned char*>(config) + n, 0, size - n);
+  config->struct_size = static_cast<std::uint32_t>(size);
   return SKEWMAG_OK;
+}
+
+// The name in parentheses: the header's macro of the same name must not apply.
+skewmag_status(skewmag_fusion_config_default)(skewmag_fusion_config* config) {
+  return skewmag_fusion_config_default_sized(config, kConfigSizeV1);
 }
 
 skewmag_status skewmag_fusion_config_check(const skewmag_fusion_config* config) {

@@ -18,7 +18,6 @@ namespace io = skewmag::io;
 
 constexpr std::size_t kErrorSizeV1 = sizeof(skewmag_log_error);
 constexpr std::size_t kExtrasSizeV1 = sizeof(skewmag_log_extras);
-constexpr std::size_t kSampleSizeV1 = sizeof(skewmag_sample_set);
 
 bool error_ok(const skewmag_log_error* e) {
   return !e || struct_size_ok(e, e->struct_size, kErrorSizeV1, sizeof(skewmag_log_error));
@@ -103,6 +102,10 @@ skewmag_status skewmag_log_read(skewmag_log* log, skewmag_sample_set* sample, sk
     if (r.has_accel) {
       s.has_accel = 1;
       std::memcpy(s.accel, r.accel_m_s2, sizeof s.accel);
+    }
+    if (r.has_gyro) {
+      s.has_gyro = 1;
+      std::memcpy(s.gyro_rad_s, r.gyro_rad_s, sizeof s.gyro_rad_s);
     }
     copy_out(s, sample);
     if (extras) {

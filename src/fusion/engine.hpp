@@ -35,12 +35,16 @@ class Engine {
     std::uint8_t used_mask = 0;
   };
 
+  // METHOD_DIPOLE runs the correlation fusion underneath (its fallback and
+  // the source of the correlation evidence); the tracker sits in Fusion.
+  static constexpr Method inner_method(Method m) { return m == Method::Dipole ? Method::Correlation : m; }
+
   static std::size_t ring_bytes(const Settings& s) {
-    return s.method == Method::Correlation ? WindowStats<S, N>::ring_bytes(s.window) : 0;
+    return inner_method(s.method) == Method::Correlation ? WindowStats<S, N>::ring_bytes(s.window) : 0;
   }
 
   void init(const Settings& s, void* ring) {
-    method_ = s.method;
+    method_ = inner_method(s.method);
     printed_ = s.joint_form == JointForm::Printed;
     epsilon_ = static_cast<S>(s.epsilon);
     min_var_ = static_cast<S>(s.min_std * s.min_std);
@@ -129,7 +133,8 @@ class Engine {
     switch (method_) {
       case Method::Raw: used = fuse_raw(u, valid, f, out); break;
       case Method::Kalman: used = fuse_kalman(u, valid, f, out); break;
-      case Method::Correlation: used = fuse_correlation(u, valid, f, out); break;
+      case Method::Correlation:
+      case Method::Dipole: used = fuse_correlation(u, valid, f, out); break;
     }
     out.used_mask = used;
     if (valid == 0) out.status |= SKEWMAG_OUT_NO_VALID_SENSOR;

@@ -4,6 +4,7 @@
 #include <type_traits>
 
 #include "fusion/engine.hpp"
+#include "fusion/heading.hpp"
 
 namespace skewmag::fusion {
 
@@ -88,6 +89,11 @@ void Fusion::attach(const Settings& s, void* engine_memory, void* ring_memory) {
   ops_ = ops_for(s);
   engine_ = ops_->construct(engine_memory, s, ring_memory);
   for (int k = 0; k < s.sensors; ++k) push_transform(k);
+  detector_.init(s);
+  dipole_.configure(s);
+  dipole_result_ = DipoleResult{};
+  detection_ = DetectorResult{};
+  gyro_.configure(s);
 }
 
 void Fusion::set_calibration(int sensor, const Calibration& c) {
@@ -110,13 +116,108 @@ void Fusion::push_transform(int k) {
       a[i][j] = 0.0;
       for (int l = 0; l < 3; ++l) a[i][j] += settings_.mounting[k][i][l] * ms[l][j];
     }
+  for (int i = 0; i < 3; ++i) {
+    h_[k][i] = c.hard_iron[i];
+    for (int j = 0; j < 3; ++j) a_[k][i][j] = a[i][j];
+  }
   ops_->set_transform(engine_, k, a, c.hard_iron);
 }
 
-void Fusion::reset() { ops_->reset(engine_); }
+void Fusion::reset() {
+  ops_->reset(engine_);
+  detector_.reset();
+  dipole_.reset();
+  dipole_result_ = DipoleResult{};
+  detection_ = DetectorResult{};
+  gyro_.reset();
+}
 
-void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) { ops_->update(engine_, in, out); }
+// The engine decided which readings are valid (valid_mask); the same
+// readings in double for the stages after it.
+void Fusion::platform_fields(const skewmag_sample_set& in, std::uint32_t valid_mask) {
+  for (int k = 0; k < settings_.sensors; ++k) {
+    double* b = platform_ut_[k];
+    if (!(valid_mask & (1u << k))) {
+      b[0] = b[1] = b[2] = 0.0;
+      continue;
+    }
+    const double d[3] = {in.field_ut[k][0] - h_[k][0], in.field_ut[k][1] - h_[k][1],
+                         in.field_ut[k][2] - h_[k][2]};
+    for (int i = 0; i < 3; ++i) b[i] = a_[k][i][0] * d[0] + a_[k][i][1] * d[1] + a_[k][i][2] * d[2];
+  }
+}
 
-void Fusion::last_output(skewmag_output& out) const { ops_->last_output(engine_, out); }
+void Fusion::write_detection(skewmag_output& out) const {
+  out.disturbance_score = detection_.score;
+  for (int i = 0; i < SKEWMAG_EVIDENCE_COUNT; ++i) out.evidence[i] = detection_.evidence[i];
+  out.evidence_mask = detection_.evidence_mask;
+  if (detection_.disturbed) out.status |= SKEWMAG_OUT_DISTURBED;
+}
+
+void Fusion::write_dipole(skewmag_output& out) const {
+  if (settings_.method != Method::Dipole) return;
+  const DipoleResult& r = dipole_result_;
+  out.magnetic_heading_deg = r.magnetic_heading_deg;
+  out.heading_deg = wrap_deg(r.magnetic_heading_deg + settings_.declination_deg);
+  out.heading_sigma_deg = r.heading_sigma_deg;
+  out.heading_source = r.source;
+  if (r.source == SKEWMAG_HEADING_HELD) {
+    out.status &= ~SKEWMAG_OUT_HEADING_VALID;
+    out.status |= SKEWMAG_OUT_HEADING_HELD;
+  }
+  if (r.unobservable) out.status |= SKEWMAG_OUT_UNOBSERVABLE;
+  if (r.tracked) {
+    out.status |= SKEWMAG_OUT_SOURCE_TRACKED;
+    for (int i = 0; i < 3; ++i) {
+      out.source_position_m[i] = r.source_position_m[i];
+      out.source_moment_am2[i] = r.source_moment_am2[i];
+    }
+  }
+}
+
+void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) {
+  // (1) the engine: calibration, the configured method, heading.
+  ops_->update(engine_, in, out);
+  platform_fields(in, out.valid_mask);
+
+  // (2) the detector: evidence, score, SKEWMAG_OUT_DISTURBED.
+  DetectorInput di;
+  di.field_ut = platform_ut_;
+  di.valid_mask = out.valid_mask;
+  di.accel = in.has_accel ? in.accel : nullptr;
+  di.joint_correlation = out.joint_correlation;
+  di.used_mask = out.used_mask;
+  di.engine_status = out.status;
+  di.direction = out.direction;
+  detector_.update(di, detection_);
+  write_detection(out);
+
+  // (3) the dipole tracker: heading and near source estimated together.
+  if (settings_.method == Method::Dipole) {
+    DipoleInput d;
+    d.t = in.t;
+    d.valid = static_cast<std::uint8_t>(out.valid_mask);
+    for (int k = 0; k < settings_.sensors; ++k)
+      for (int i = 0; i < 3; ++i) d.field_ut[k][i] = platform_ut_[k][i];
+    d.has_accel = in.has_accel != 0;
+    for (int i = 0; i < 3; ++i) d.accel[i] = in.accel[i];
+    d.fusion_valid = (out.status & SKEWMAG_OUT_HEADING_VALID) != 0;
+    d.fusion_heading_deg = out.magnetic_heading_deg;
+    d.detector_known = settings_.detection;
+    d.detector_disturbed = detection_.disturbed;
+    dipole_.update(d, dipole_result_);
+    write_dipole(out);
+  }
+
+  // (4) gyroscope aiding: propagates through what (2) and (3) flagged.
+  gyro_.update(in, out);
+}
+
+void Fusion::last_output(skewmag_output& out) const {
+  ops_->last_output(engine_, out);
+  write_detection(out);
+  write_dipole(out);
+  gyro_.apply_last(out);
+}
 
 }  // namespace skewmag::fusion

@@ -3,7 +3,11 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 
+#include "fusion/detector.hpp"
+#include "fusion/dipole_tracker.hpp"
+#include "fusion/gyro_aiding.hpp"
 #include "fusion/settings.hpp"
 #include "skewmag/skewmag.h"
 
@@ -37,16 +41,34 @@ class Fusion {
 
   const Settings& settings() const { return settings_; }
   // The latest update's output (all zero, status 0, before the first); the
-  // engine keeps it, so update() copies nothing extra.
+  // engine keeps its part, the later stages theirs.
   void last_output(skewmag_output& out) const;
+
+  // Sensor k's calibrated platform-frame field of the latest update, µT, in
+  // double (the engine keeps only normalised vectors in S); valid where the
+  // latest output's valid_mask says so. For the stages after the engine.
+  const double (&platform_field_ut() const)[kMaxSensors][3] { return platform_ut_; }
+  const DetectorResult& detection() const { return detection_; }
 
  private:
   void push_transform(int sensor);
+  void platform_fields(const skewmag_sample_set& in, std::uint32_t valid_mask);
+  void write_detection(skewmag_output& out) const;
+  void write_dipole(skewmag_output& out) const;
 
   Settings settings_;
   Calibration calibration_[kMaxSensors];
   const EngineOps* ops_ = nullptr;
   void* engine_ = nullptr;
+  GyroAiding gyro_;  // stage 4
+  // A = mounting · misalignment · soft_iron and the hard iron, in double.
+  double a_[kMaxSensors][3][3] = {};
+  double h_[kMaxSensors][3] = {};
+  double platform_ut_[kMaxSensors][3] = {};
+  Detector detector_;
+  DipoleTracker dipole_;  // stage 3, METHOD_DIPOLE only
+  DipoleResult dipole_result_;
+  DetectorResult detection_;
 };
 
 }  // namespace skewmag::fusion

@@ -3,7 +3,7 @@
 
 namespace skewmag::fusion {
 
-enum class Method { Raw, Kalman, Correlation };
+enum class Method { Raw, Kalman, Correlation, Dipole };
 enum class JointForm { Textbook, Printed };
 
 constexpr int kMaxSensors = 8;
@@ -21,6 +21,24 @@ struct Settings {
   double kalman_process_noise = 1e-3;
   double kalman_measurement_noise = 1e-2;
   double mounting[kMaxSensors][3][3] = {};
+  // Since 1.1 (skewmag.h documents each).
+  double position_m[kMaxSensors][3] = {};
+  bool positions_known = false;  // some two sensors' positions differ
+  double reference_field_ut = 0.0;  // 0: unknown
+  double reference_inclination_deg = 0.0;
+  bool detection = true;
+  double detect_threshold = 1.0;
+  double norm_tolerance_ut = 1.0;
+  double dip_tolerance_deg = 2.0;
+  double gradient_tolerance_ut = 0.7;
+  double correlation_tolerance = 0.9;
+  int detect_smoothing = 5;
+  // Gyroscope aiding (stage 4, fusion/gyro_aiding.hpp; skewmag.h documents each).
+  bool gyro_aiding = true;
+  double gyro_noise_dps_rthz = 0.01;
+  double gyro_bias_walk_dps_rts = 0.002;
+  double gyro_bias_sigma_dps = 1.0;
+  double gyro_mag_sigma_deg = 10.0;
 };
 
 // Per-sensor calibration (Eq. 7): c = misalignment · soft_iron · (m - hard_iron).

@@ -59,6 +59,16 @@ const MethodInfo* find_method(const char* name) {
   return nullptr;
 }
 
+const char* heading_source_name(skewmag_heading_source s) {
+  switch (s) {
+    case SKEWMAG_HEADING_FUSION: return "fusion";
+    case SKEWMAG_HEADING_DIPOLE: return "dipole";
+    case SKEWMAG_HEADING_GYRO: return "gyro";
+    case SKEWMAG_HEADING_HELD: return "held";
+    default: return "unknown";
+  }
+}
+
 Replayer::~Replayer() { skewmag_fusion_destroy(fusion_); }
 
 skewmag_status Replayer::init(const ReplayOptions& o, int sensors) {
@@ -135,6 +145,11 @@ skewmag_status Replayer::step(const Record& r, skewmag_output* out) {
 void ReplayRowFormat::header(RowWriter& w) const {
   w.text("t").text("heading_deg").text("magnetic_heading_deg").text("status");
   if (heading_ref_) w.text("heading_ref").text("error_deg");
+  w.text("heading_sigma_deg").text("heading_source");
+  w.text("source_x_m").text("source_y_m").text("source_z_m");
+  w.text("moment_x_am2").text("moment_y_am2").text("moment_z_am2");
+  w.text("disturbance_score").text("disturbed");
+  w.text("ev_norm").text("ev_dip").text("ev_gradient").text("ev_correlation");
   w.end_row();
 }
 
@@ -146,6 +161,19 @@ void ReplayRowFormat::row(RowWriter& w, const Record& r, const skewmag_output& o
     else
       w.empty().empty();
   }
+  w.fixed(o.heading_sigma_deg, 4).text(heading_source_name(o.heading_source));
+  const bool tracked = (o.status & SKEWMAG_OUT_SOURCE_TRACKED) != 0;
+  for (int a = 0; a < 3; ++a)
+    if (tracked) w.fixed(o.source_position_m[a], 4);
+    else w.empty();
+  for (int a = 0; a < 3; ++a)
+    if (tracked) w.fixed(o.source_moment_am2[a], 5);
+    else w.empty();
+  // The detector (docs/detection.md): each evidence empty where it was not computed.
+  w.fixed(o.disturbance_score, 4).uint((o.status & SKEWMAG_OUT_DISTURBED) ? 1u : 0u);
+  for (int i = 0; i < SKEWMAG_EVIDENCE_COUNT; ++i)
+    if ((o.evidence_mask >> i) & 1u) w.fixed(o.evidence[i], 4);
+    else w.empty();
   w.end_row();
 }
 

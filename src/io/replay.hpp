@@ -28,6 +28,10 @@ struct HeadingErrorStats {
   double mean_deg() const;
 };
 
+// skewmag_output.heading_source as replay writes it: "fusion", "dipole",
+// "gyro", "held" ("unknown" for any other value).
+const char* heading_source_name(skewmag_heading_source s);
+
 // The methods `replay --method` knows, in listing order. Later methods
 // append here.
 struct MethodInfo {
@@ -80,9 +84,13 @@ class Replayer {
 };
 
 // The per-sample rows `skewmag replay` writes (docs/dataset.md):
-//   t,heading_deg,magnetic_heading_deg,status[,heading_ref,error_deg]
-// angles with 4 decimals; the last two columns when the input has
-// heading_ref, empty in a row without one. A new column goes into header()
+//   t,heading_deg,magnetic_heading_deg,status[,heading_ref,error_deg],
+//   heading_sigma_deg,heading_source,source_x_m,source_y_m,source_z_m,
+//   moment_x_am2,moment_y_am2,moment_z_am2
+// angles with 4 decimals; heading_ref and error_deg when the input has
+// heading_ref, empty in a row without one; heading_source by name (fusion,
+// dipole, gyro, held); the source's position (m, 4 decimals) and moment
+// (A·m², 5 decimals) empty unless SKEWMAG_OUT_SOURCE_TRACKED. A new column goes into header()
 // and row() at the same place (and into the docs).
 class ReplayRowFormat {
  public:

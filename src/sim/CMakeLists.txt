@@ -2,7 +2,8 @@
 # Table II benchmark, Allan deviation, SVG plots): C++ tooling for the CLI and
 # the tests, not part of the C ABI.
 add_library(skewmag_sim STATIC
-  physics.cpp sensor_model.cpp motion.cpp scenario.cpp bench.cpp plot.cpp allan.cpp scenario_calibration.cpp)
+  physics.cpp sensor_model.cpp motion.cpp scenario.cpp bench.cpp plot.cpp allan.cpp scenario_calibration.cpp
+  bench_detection.cpp ahrs_baseline.cpp)
 target_link_libraries(skewmag_sim PUBLIC skewmag_internal PRIVATE skewmag_warnings)
 
 # test/CMakeLists.txt links tests with skewmag_internal only; the tests of

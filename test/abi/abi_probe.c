@@ -20,7 +20,8 @@ const char *skewmag_strerror(skewmag_status status) {
   return status == SKEWMAG_OK ? "success" : "error";
 }
 
-skewmag_status skewmag_fusion_config_default(skewmag_fusion_config *config) {
+/* In parentheses: the header defines a macro of the same name (1.1). */
+skewmag_status (skewmag_fusion_config_default)(skewmag_fusion_config *config) {
   return config ? SKEWMAG_OK : SKEWMAG_ERR_NULL;
 }
 

@@ -21,10 +21,12 @@ void usage(std::FILE* to) {
   std::fprintf(to,
                "usage: skewmag replay FILE --method METHOD [--window N]\n"
                "                      [--geometry paper|tetrahedron|GEOMETRY_FILE] [--declination DEG]\n"
-               "                      [--calibration CAL] [--no-tilt] [--out FILE] [--summary]\n"
+               "                      [--calibration CAL] [--no-tilt] [--gyro|--no-gyro]\n"
+               "                      [--out FILE] [--summary] [--reference-field UT --inclination DEG]\n"
                "       skewmag replay --list-methods\n\n"
                "Fuses every row of a dataset (docs/dataset.md; FILE - is stdin) and writes\n"
-               "t,heading_deg,magnetic_heading_deg,status[,heading_ref,error_deg] to --out\n"
+               "t,heading_deg,magnetic_heading_deg,status[,heading_ref,error_deg],\n"
+               "heading_sigma_deg,heading_source, the source's position and moment to --out\n"
                "(stdout by default). --summary prints one JSON object instead (or as well,\n"
                "with --out): samples, rmse_deg, max_abs_err_deg, mean_err_deg against\n"
                "heading_ref (errors wrapped to +-180; the magnetic heading is compared).\n"
@@ -32,7 +34,13 @@ void usage(std::FILE* to) {
                "(default: the file's '# sensorK:' metadata, else paper for 3 sensors,\n"
                "tetrahedron otherwise). --declination: added to heading_deg (default 0).\n"
                "--calibration: a calibration file (skewmag calibrate) applied before fusion.\n"
-               "--no-tilt: ignore ax,ay,az (treat the platform as level).\n");
+               "--no-tilt: ignore ax,ay,az (treat the platform as level).\n"
+               "--gyro (default): pass gx,gy,gz when the file has them (gyroscope aiding,\n"
+               "docs/gyro.md); --no-gyro: ignore them.\n"
+               "--reference-field/--inclination: the Earth's field here (e.g. from skewmag\n"
+               "geomag) for the detector's norm and dip evidence (docs/detection.md); default:\n"
+               "the file's '# earth_field:' metadata, else unknown (those evidences off).\n"
+               "Rows end with disturbance_score,disturbed,ev_norm,ev_dip,ev_gradient,ev_correlation.\n");
 }
 
 void json_string(std::FILE* f, const char* s) {
@@ -55,7 +63,9 @@ int run_replay(int argc, char** argv) {
   std::string file, out, geometry, method_name, calibration;
   unsigned window = SKEWMAG_WINDOW_PAPER_LONG;
   double declination = 0.0;
-  bool summary = false, no_tilt = false;
+  double reference_field = -1.0, inclination = 0.0;  // -1: not given
+  bool inclination_given = false;
+  bool summary = false, no_tilt = false, gyro = true;
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
     auto value = [&](const char* opt) -> const char* {
@@ -98,6 +108,21 @@ int run_replay(int argc, char** argv) {
         std::fprintf(stderr, "skewmag replay: --declination wants degrees in [-180, 180], not '%s'\n", v);
         return 2;
       }
+    } else if (!std::strcmp(a, "--reference-field")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      if (!io::parse_double(v, 1.0, 200.0, &reference_field)) {
+        std::fprintf(stderr, "skewmag replay: --reference-field wants uT in [1, 200], not '%s'\n", v);
+        return 2;
+      }
+    } else if (!std::strcmp(a, "--inclination")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      if (!io::parse_double(v, -90.0, 90.0, &inclination)) {
+        std::fprintf(stderr, "skewmag replay: --inclination wants degrees in [-90, 90], not '%s'\n", v);
+        return 2;
+      }
+      inclination_given = true;
     } else if (!std::strcmp(a, "--out")) {
       const char* v = value(a);
       if (!v) return 2;
@@ -110,6 +135,10 @@ int run_replay(int argc, char** argv) {
       summary = true;
     } else if (!std::strcmp(a, "--no-tilt")) {
       no_tilt = true;
+    } else if (!std::strcmp(a, "--gyro")) {
+      gyro = true;
+    } else if (!std::strcmp(a, "--no-gyro")) {
+      gyro = false;
     } else if (a[0] == '-' && a[1] != '\0') {
       std::fprintf(stderr, "skewmag replay: unknown option '%s'\n", a);
       usage(stderr);
@@ -143,6 +172,7 @@ int run_replay(int argc, char** argv) {
   ro.window = window;
   ro.declination_deg = declination;
   ro.use_accel = !no_tilt;
+  ro.use_gyro = gyro;
   std::string geometry_used = geometry;
   if (!geometry.empty()) {
     io::ParseError perr;
@@ -162,6 +192,22 @@ int run_replay(int argc, char** argv) {
     if (io::geometry_from_spec(geometry_used.c_str(), n, &ro.geometry, &perr) != SKEWMAG_OK) {
       print_error(file.c_str(), perr);
       return 1;
+    }
+  }
+  if ((reference_field > 0.0) != inclination_given) {
+    std::fprintf(stderr, "skewmag replay: --reference-field and --inclination go together\n");
+    return 2;
+  }
+  if (reference_field > 0.0) {
+    ro.reference_field_ut = reference_field;
+    ro.reference_inclination_deg = inclination;
+  } else if (const char* ef = reader.metadata_value("earth_field")) {
+    // The simulator's "F uT, I inc deg, D dec deg".
+    double f = 0.0, inc = 0.0;
+    if (std::sscanf(ef, "%lf uT, I %lf", &f, &inc) == 2 && f >= 1.0 && f <= 200.0 && inc >= -90.0 &&
+        inc <= 90.0) {
+      ro.reference_field_ut = f;
+      ro.reference_inclination_deg = inc;
     }
   }
   if (!calibration.empty()) ro.calibration_file = calibration.c_str();
@@ -217,7 +263,8 @@ int run_replay(int argc, char** argv) {
     const io::HeadingErrorStats& s = rp.stats();
     std::printf("{\"file\":");
     json_string(stdout, file.c_str());
-    std::printf(",\"method\":\"%s\",\"window\":%u,\"geometry\":", method->name, window);
+    std::printf(",\"method\":\"%s\",\"window\":%u,\"gyro\":%s,\"geometry\":", method->name, window,
+                gyro && reader.columns().gyro ? "true" : "false");
     json_string(stdout, geometry_used.c_str());
     std::printf(",\"rows\":%ld,\"samples\":%zu", count, s.samples);
     if (s.samples)

@@ -27,6 +27,7 @@ typedef enum skewmag_method {
 SKEWMAG_METHOD_RAW = 0,
 SKEWMAG_METHOD_KALMAN = 1,
 SKEWMAG_METHOD_CORRELATION = 2,
+SKEWMAG_METHOD_DIPOLE = 3,
 SKEWMAG_METHOD_MAX_ENUM = 0x7FFFFFFF
 } skewmag_method;
 typedef enum skewmag_scalar {
@@ -54,7 +55,27 @@ uint32_t reserved0;
 double kalman_process_noise;
 double kalman_measurement_noise;
 double mounting[8][9];
+double position_m[8][3];
+double reference_field_ut;
+double reference_inclination_deg;
+uint32_t detection;
+uint32_t reserved1;
+double detect_threshold;
+double norm_tolerance_ut;
+double dip_tolerance_deg;
+double gradient_tolerance_ut;
+double correlation_tolerance;
+uint32_t detect_smoothing;
+uint32_t reserved2;
+uint32_t gyro_aiding;
+uint32_t reserved3;
+double gyro_noise_dps_rthz;
+double gyro_bias_walk_dps_rts;
+double gyro_bias_sigma_dps;
+double gyro_mag_sigma_deg;
 } skewmag_fusion_config;
+skewmag_status skewmag_fusion_config_default_sized(skewmag_fusion_config *config,
+size_t size);
 skewmag_status skewmag_fusion_config_default(skewmag_fusion_config *config);
 skewmag_status skewmag_fusion_config_check(const skewmag_fusion_config *config);
 typedef struct skewmag_calibration {
@@ -74,7 +95,17 @@ uint32_t flags[8];
 uint32_t has_accel;
 uint32_t reserved0;
 double accel[3];
+uint32_t has_gyro;
+uint32_t reserved1;
+double gyro_rad_s[3];
 } skewmag_sample_set;
+typedef enum skewmag_heading_source {
+SKEWMAG_HEADING_FUSION = 0,
+SKEWMAG_HEADING_DIPOLE = 1,
+SKEWMAG_HEADING_GYRO = 2,
+SKEWMAG_HEADING_HELD = 3,
+SKEWMAG_HEADING_SOURCE_MAX_ENUM = 0x7FFFFFFF
+} skewmag_heading_source;
 typedef struct skewmag_output {
 uint32_t struct_size;
 uint32_t status;
@@ -87,6 +118,13 @@ double weights[8][3];
 double joint_correlation[8][3];
 uint32_t valid_mask;
 uint32_t used_mask;
+double heading_sigma_deg;
+double disturbance_score;
+double evidence[4];
+uint32_t evidence_mask;
+skewmag_heading_source heading_source;
+double source_position_m[3];
+double source_moment_am2[3];
 } skewmag_output;
 typedef struct skewmag_fusion_s skewmag_fusion;
 skewmag_status skewmag_fusion_size(const skewmag_fusion_config *config,
@@ -547,6 +585,7 @@ skewmag_status (*geomag_model_get_info)(const skewmag_geomag_model *model, skewm
 skewmag_status (*geomag_evaluate)(const skewmag_geomag_model *model, double latitude_deg, double longitude_deg, double height_km, double decimal_year, skewmag_geomag_field *out);
 skewmag_status (*geomag_decimal_year)(int32_t year, int32_t month, int32_t day, double *decimal_year);
 skewmag_status (*geomag_apply_declination)(const skewmag_geomag_field *field, skewmag_fusion_config *config);
+skewmag_status (*fusion_config_default_sized)(skewmag_fusion_config *config, size_t size);
 } skewmag_api;
 typedef const skewmag_api *(*PFN_skewmag_get_api)(uint32_t version);
 const skewmag_api *skewmag_get_api(uint32_t version);
@@ -559,6 +598,11 @@ CONSTANTS = {'SKEWMAG_AK8963_ADDR_MAX': 15,
  'SKEWMAG_AK8963_FLAG_HOFL': 2,
  'SKEWMAG_API_VERSION': 1,
  'SKEWMAG_CALIBRATION_MESSAGE_SIZE': 192,
+ 'SKEWMAG_EVIDENCE_CORRELATION': 3,
+ 'SKEWMAG_EVIDENCE_COUNT': 4,
+ 'SKEWMAG_EVIDENCE_DIP': 1,
+ 'SKEWMAG_EVIDENCE_GRADIENT': 2,
+ 'SKEWMAG_EVIDENCE_NORM': 0,
  'SKEWMAG_FIELD_LIMIT_UT': 10000.0,
  'SKEWMAG_GEOMAG_BLACKOUT_ZONE': 1,
  'SKEWMAG_GEOMAG_CAUTION_ZONE': 2,
@@ -576,11 +620,15 @@ CONSTANTS = {'SKEWMAG_AK8963_ADDR_MAX': 15,
  'SKEWMAG_OUT_AXIS_QUIET_X': 32,
  'SKEWMAG_OUT_AXIS_QUIET_Y': 64,
  'SKEWMAG_OUT_AXIS_QUIET_Z': 128,
+ 'SKEWMAG_OUT_DISTURBED': 512,
+ 'SKEWMAG_OUT_GYRO_AIDED': 2048,
  'SKEWMAG_OUT_HEADING_HELD': 2,
  'SKEWMAG_OUT_HEADING_VALID': 1,
  'SKEWMAG_OUT_NO_VALID_SENSOR': 4,
  'SKEWMAG_OUT_SENSOR_DROPPED': 8,
+ 'SKEWMAG_OUT_SOURCE_TRACKED': 1024,
  'SKEWMAG_OUT_TILT_COMPENSATED': 256,
+ 'SKEWMAG_OUT_UNOBSERVABLE': 4096,
  'SKEWMAG_OUT_WINDOW_FILLING': 16,
  'SKEWMAG_SAMPLE_MISSING': 1,
  'SKEWMAG_SAMPLE_OVERFLOW': 2,

@@ -25,6 +25,15 @@ pub const SKEWMAG_OUT_AXIS_QUIET_X: u32 = 32;
 pub const SKEWMAG_OUT_AXIS_QUIET_Y: u32 = 64;
 pub const SKEWMAG_OUT_AXIS_QUIET_Z: u32 = 128;
 pub const SKEWMAG_OUT_TILT_COMPENSATED: u32 = 256;
+pub const SKEWMAG_OUT_DISTURBED: u32 = 512;
+pub const SKEWMAG_OUT_SOURCE_TRACKED: u32 = 1024;
+pub const SKEWMAG_OUT_GYRO_AIDED: u32 = 2048;
+pub const SKEWMAG_OUT_UNOBSERVABLE: u32 = 4096;
+pub const SKEWMAG_EVIDENCE_NORM: u32 = 0;
+pub const SKEWMAG_EVIDENCE_DIP: u32 = 1;
+pub const SKEWMAG_EVIDENCE_GRADIENT: u32 = 2;
+pub const SKEWMAG_EVIDENCE_CORRELATION: u32 = 3;
+pub const SKEWMAG_EVIDENCE_COUNT: u32 = 4;
 pub const SKEWMAG_AK8963_ADDR_MIN: u32 = 12;
 pub const SKEWMAG_AK8963_ADDR_MAX: u32 = 15;
 pub const SKEWMAG_AK8963_FLAG_DOR: u32 = 1;
@@ -112,6 +121,7 @@ extern "C" {
 pub const SKEWMAG_METHOD_RAW: skewmag_method = 0;
 pub const SKEWMAG_METHOD_KALMAN: skewmag_method = 1;
 pub const SKEWMAG_METHOD_CORRELATION: skewmag_method = 2;
+pub const SKEWMAG_METHOD_DIPOLE: skewmag_method = 3;
 pub const SKEWMAG_METHOD_MAX_ENUM: skewmag_method = 2147483647;
 pub type skewmag_method = ::core::ffi::c_uint;
 pub const SKEWMAG_SCALAR_DOUBLE: skewmag_scalar = 0;
@@ -139,12 +149,30 @@ pub struct skewmag_fusion_config {
     pub kalman_process_noise: f64,
     pub kalman_measurement_noise: f64,
     pub mounting: [[f64; 9usize]; 8usize],
+    pub position_m: [[f64; 3usize]; 8usize],
+    pub reference_field_ut: f64,
+    pub reference_inclination_deg: f64,
+    pub detection: u32,
+    pub reserved1: u32,
+    pub detect_threshold: f64,
+    pub norm_tolerance_ut: f64,
+    pub dip_tolerance_deg: f64,
+    pub gradient_tolerance_ut: f64,
+    pub correlation_tolerance: f64,
+    pub detect_smoothing: u32,
+    pub reserved2: u32,
+    pub gyro_aiding: u32,
+    pub reserved3: u32,
+    pub gyro_noise_dps_rthz: f64,
+    pub gyro_bias_walk_dps_rts: f64,
+    pub gyro_bias_sigma_dps: f64,
+    pub gyro_mag_sigma_deg: f64,
 }
 #[test]
 fn bindgen_test_layout_skewmag_fusion_config() {
     assert_eq!(
         ::core::mem::size_of::<skewmag_fusion_config>(),
-        648usize,
+        952usize,
         concat!("Size of: ", stringify!(skewmag_fusion_config))
     );
     assert_eq!(
@@ -390,6 +418,318 @@ fn bindgen_test_layout_skewmag_fusion_config() {
         );
     }
     test_field_mounting();
+    fn test_field_position_m() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).position_m) as usize - ptr as usize
+            },
+            648usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(position_m)
+            )
+        );
+    }
+    test_field_position_m();
+    fn test_field_reference_field_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reference_field_ut) as usize - ptr as usize
+            },
+            840usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(reference_field_ut)
+            )
+        );
+    }
+    test_field_reference_field_ut();
+    fn test_field_reference_inclination_deg() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reference_inclination_deg) as usize - ptr as usize
+            },
+            848usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(reference_inclination_deg)
+            )
+        );
+    }
+    test_field_reference_inclination_deg();
+    fn test_field_detection() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).detection) as usize - ptr as usize
+            },
+            856usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(detection)
+            )
+        );
+    }
+    test_field_detection();
+    fn test_field_reserved1() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reserved1) as usize - ptr as usize
+            },
+            860usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(reserved1)
+            )
+        );
+    }
+    test_field_reserved1();
+    fn test_field_detect_threshold() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).detect_threshold) as usize - ptr as usize
+            },
+            864usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(detect_threshold)
+            )
+        );
+    }
+    test_field_detect_threshold();
+    fn test_field_norm_tolerance_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).norm_tolerance_ut) as usize - ptr as usize
+            },
+            872usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(norm_tolerance_ut)
+            )
+        );
+    }
+    test_field_norm_tolerance_ut();
+    fn test_field_dip_tolerance_deg() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).dip_tolerance_deg) as usize - ptr as usize
+            },
+            880usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(dip_tolerance_deg)
+            )
+        );
+    }
+    test_field_dip_tolerance_deg();
+    fn test_field_gradient_tolerance_ut() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).gradient_tolerance_ut) as usize - ptr as usize
+            },
+            888usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(gradient_tolerance_ut)
+            )
+        );
+    }
+    test_field_gradient_tolerance_ut();
+    fn test_field_correlation_tolerance() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).correlation_tolerance) as usize - ptr as usize
+            },
+            896usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(correlation_tolerance)
+            )
+        );
+    }
+    test_field_correlation_tolerance();
+    fn test_field_detect_smoothing() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).detect_smoothing) as usize - ptr as usize
+            },
+            904usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(detect_smoothing)
+            )
+        );
+    }
+    test_field_detect_smoothing();
+    fn test_field_reserved2() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reserved2) as usize - ptr as usize
+            },
+            908usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(reserved2)
+            )
+        );
+    }
+    test_field_reserved2();
+    fn test_field_gyro_aiding() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).gyro_aiding) as usize - ptr as usize
+            },
+            912usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(gyro_aiding)
+            )
+        );
+    }
+    test_field_gyro_aiding();
+    fn test_field_reserved3() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reserved3) as usize - ptr as usize
+            },
+            916usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(reserved3)
+            )
+        );
+    }
+    test_field_reserved3();
+    fn test_field_gyro_noise_dps_rthz() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).gyro_noise_dps_rthz) as usize - ptr as usize
+            },
+            920usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(gyro_noise_dps_rthz)
+            )
+        );
+    }
+    test_field_gyro_noise_dps_rthz();
+    fn test_field_gyro_bias_walk_dps_rts() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).gyro_bias_walk_dps_rts) as usize - ptr as usize
+            },
+            928usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(gyro_bias_walk_dps_rts)
+            )
+        );
+    }
+    test_field_gyro_bias_walk_dps_rts();
+    fn test_field_gyro_bias_sigma_dps() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).gyro_bias_sigma_dps) as usize - ptr as usize
+            },
+            936usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(gyro_bias_sigma_dps)
+            )
+        );
+    }
+    test_field_gyro_bias_sigma_dps();
+    fn test_field_gyro_mag_sigma_deg() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_fusion_config>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).gyro_mag_sigma_deg) as usize - ptr as usize
+            },
+            944usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_fusion_config),
+                "::",
+                stringify!(gyro_mag_sigma_deg)
+            )
+        );
+    }
+    test_field_gyro_mag_sigma_deg();
+}
+extern "C" {
+    pub fn skewmag_fusion_config_default_sized(
+        config: *mut skewmag_fusion_config,
+        size: usize,
+    ) -> skewmag_status;
 }
 extern "C" {
     pub fn skewmag_fusion_config_default(config: *mut skewmag_fusion_config) -> skewmag_status;
@@ -518,12 +858,15 @@ pub struct skewmag_sample_set {
     pub has_accel: u32,
     pub reserved0: u32,
     pub accel: [f64; 3usize],
+    pub has_gyro: u32,
+    pub reserved1: u32,
+    pub gyro_rad_s: [f64; 3usize],
 }
 #[test]
 fn bindgen_test_layout_skewmag_sample_set() {
     assert_eq!(
         ::core::mem::size_of::<skewmag_sample_set>(),
-        272usize,
+        304usize,
         concat!("Size of: ", stringify!(skewmag_sample_set))
     );
     assert_eq!(
@@ -667,7 +1010,64 @@ fn bindgen_test_layout_skewmag_sample_set() {
         );
     }
     test_field_accel();
+    fn test_field_has_gyro() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_sample_set>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).has_gyro) as usize - ptr as usize
+            },
+            272usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_sample_set),
+                "::",
+                stringify!(has_gyro)
+            )
+        );
+    }
+    test_field_has_gyro();
+    fn test_field_reserved1() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_sample_set>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).reserved1) as usize - ptr as usize
+            },
+            276usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_sample_set),
+                "::",
+                stringify!(reserved1)
+            )
+        );
+    }
+    test_field_reserved1();
+    fn test_field_gyro_rad_s() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_sample_set>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).gyro_rad_s) as usize - ptr as usize
+            },
+            280usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_sample_set),
+                "::",
+                stringify!(gyro_rad_s)
+            )
+        );
+    }
+    test_field_gyro_rad_s();
 }
+pub const SKEWMAG_HEADING_FUSION: skewmag_heading_source = 0;
+pub const SKEWMAG_HEADING_DIPOLE: skewmag_heading_source = 1;
+pub const SKEWMAG_HEADING_GYRO: skewmag_heading_source = 2;
+pub const SKEWMAG_HEADING_HELD: skewmag_heading_source = 3;
+pub const SKEWMAG_HEADING_SOURCE_MAX_ENUM: skewmag_heading_source = 2147483647;
+pub type skewmag_heading_source = ::core::ffi::c_uint;
 #[repr(C)]
 #[derive(Debug, Copy, Clone)]
 pub struct skewmag_output {
@@ -682,12 +1082,19 @@ pub struct skewmag_output {
     pub joint_correlation: [[f64; 3usize]; 8usize],
     pub valid_mask: u32,
     pub used_mask: u32,
+    pub heading_sigma_deg: f64,
+    pub disturbance_score: f64,
+    pub evidence: [f64; 4usize],
+    pub evidence_mask: u32,
+    pub heading_source: skewmag_heading_source,
+    pub source_position_m: [f64; 3usize],
+    pub source_moment_am2: [f64; 3usize],
 }
 #[test]
 fn bindgen_test_layout_skewmag_output() {
     assert_eq!(
         ::core::mem::size_of::<skewmag_output>(),
-        472usize,
+        576usize,
         concat!("Size of: ", stringify!(skewmag_output))
     );
     assert_eq!(
@@ -882,6 +1289,125 @@ fn bindgen_test_layout_skewmag_output() {
         );
     }
     test_field_used_mask();
+    fn test_field_heading_sigma_deg() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_output>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).heading_sigma_deg) as usize - ptr as usize
+            },
+            472usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_output),
+                "::",
+                stringify!(heading_sigma_deg)
+            )
+        );
+    }
+    test_field_heading_sigma_deg();
+    fn test_field_disturbance_score() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_output>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).disturbance_score) as usize - ptr as usize
+            },
+            480usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_output),
+                "::",
+                stringify!(disturbance_score)
+            )
+        );
+    }
+    test_field_disturbance_score();
+    fn test_field_evidence() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_output>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).evidence) as usize - ptr as usize
+            },
+            488usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_output),
+                "::",
+                stringify!(evidence)
+            )
+        );
+    }
+    test_field_evidence();
+    fn test_field_evidence_mask() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_output>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).evidence_mask) as usize - ptr as usize
+            },
+            520usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_output),
+                "::",
+                stringify!(evidence_mask)
+            )
+        );
+    }
+    test_field_evidence_mask();
+    fn test_field_heading_source() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_output>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).heading_source) as usize - ptr as usize
+            },
+            524usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_output),
+                "::",
+                stringify!(heading_source)
+            )
+        );
+    }
+    test_field_heading_source();
+    fn test_field_source_position_m() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_output>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).source_position_m) as usize - ptr as usize
+            },
+            528usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_output),
+                "::",
+                stringify!(source_position_m)
+            )
+        );
+    }
+    test_field_source_position_m();
+    fn test_field_source_moment_am2() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_output>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).source_moment_am2) as usize - ptr as usize
+            },
+            552usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_output),
+                "::",
+                stringify!(source_moment_am2)
+            )
+        );
+    }
+    test_field_source_moment_am2();
 }
 #[repr(C)]
 #[derive(Debug, Copy, Clone)]
@@ -4465,12 +4991,15 @@ pub struct skewmag_api {
             config: *mut skewmag_fusion_config,
         ) -> skewmag_status,
     >,
+    pub fusion_config_default_sized: ::core::option::Option<
+        unsafe extern "C" fn(config: *mut skewmag_fusion_config, size: usize) -> skewmag_status,
+    >,
 }
 #[test]
 fn bindgen_test_layout_skewmag_api() {
     assert_eq!(
         ::core::mem::size_of::<skewmag_api>(),
-        704usize,
+        712usize,
         concat!("Size of: ", stringify!(skewmag_api))
     );
     assert_eq!(
@@ -5991,6 +6520,23 @@ fn bindgen_test_layout_skewmag_api() {
         );
     }
     test_field_geomag_apply_declination();
+    fn test_field_fusion_config_default_sized() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_api>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).fusion_config_default_sized) as usize - ptr as usize
+            },
+            704usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_api),
+                "::",
+                stringify!(fusion_config_default_sized)
+            )
+        );
+    }
+    test_field_fusion_config_default_sized();
 }
 pub type PFN_skewmag_get_api =
     ::core::option::Option<unsafe extern "C" fn(version: u32) -> *const skewmag_api>;
