@@ -9,6 +9,11 @@ namespace skewmag::fusion {
 // Wraps degrees into [0, 360).
 inline double wrap_deg(double deg) {
   if (deg >= 0.0 && deg < 360.0) return deg;  // what fmod would return, without it
+  // atan2's west half: fmod(deg, 360) is deg there (exact), + 360 as below.
+  if (deg < 0.0 && deg >= -360.0) {
+    const double w = deg + 360.0;
+    return w >= 360.0 ? w - 360.0 : w;
+  }
   double w = std::fmod(deg, 360.0);
   if (w < 0.0) w += 360.0;
   if (w >= 360.0) w -= 360.0;  // fmod of a value just below 0 can round to 360
@@ -24,8 +29,8 @@ template <typename S>
 bool magnetic_heading_deg(const S (&f)[3], const S* accel, double* out) {
   S d[3] = {S(0), S(0), S(1)};
   if (accel) {
-    const S an = std::sqrt(accel[0] * accel[0] + accel[1] * accel[1] + accel[2] * accel[2]);
-    for (int i = 0; i < 3; ++i) d[i] = -accel[i] / an;
+    const S inv_an = S(-1) / std::sqrt(accel[0] * accel[0] + accel[1] * accel[1] + accel[2] * accel[2]);
+    for (int i = 0; i < 3; ++i) d[i] = accel[i] * inv_an;
   }
   const S e[3] = {d[1] * f[2] - d[2] * f[1], d[2] * f[0] - d[0] * f[2], d[0] * f[1] - d[1] * f[0]};
   const S n0 = e[1] * d[2] - e[2] * d[1];  // (east × down)·forward
