@@ -1,6 +1,7 @@
 #include "sources.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 
@@ -171,6 +172,16 @@ class ReplaySource final : public Source {
     for (int k = 0; k < n; ++k) {  // mountings and positions, as io::Replayer sets them
       std::memcpy(fc.mounting[k], g.rotation[k], sizeof fc.mounting[k]);
       std::memcpy(fc.position_m[k], g.position_m[k], sizeof fc.position_m[k]);
+    }
+    // The Earth's field from the simulator's '# earth_field:' line, as
+    // `skewmag replay` reads it (the detector's norm and dip evidence).
+    if (const char* ef = reader_.metadata_value("earth_field")) {
+      double f = 0.0, inc = 0.0;
+      if (std::sscanf(ef, "%lf uT, I %lf", &f, &inc) == 2 && f >= 1.0 && f <= 200.0 && inc >= -90.0 &&
+          inc <= 90.0) {
+        fc.reference_field_ut = f;
+        fc.reference_inclination_deg = inc;
+      }
     }
     const skewmag_status st = skewmag_fusion_create(&fc, &fusion_);
     if (st != SKEWMAG_OK) return fail(status_text("fusion", st));

@@ -29,6 +29,14 @@ int main(int argc, char** argv) {
   const int n = reader.columns().sensors;
   io::ReplayOptions ro;  // correlation, λ = 50, declination 0, tilt on: the publisher's defaults
   ro.use_gyro = true;    // the publisher passes gx,gy,gz when the log has them, as `skewmag replay`
+  if (const char* ef = reader.metadata_value("earth_field")) {  // as the publisher and `skewmag replay`
+    double f = 0.0, inc = 0.0;
+    if (std::sscanf(ef, "%lf uT, I %lf", &f, &inc) == 2 && f >= 1.0 && f <= 200.0 && inc >= -90.0 &&
+        inc <= 90.0) {
+      ro.reference_field_ut = f;
+      ro.reference_inclination_deg = inc;
+    }
+  }
   std::string text = "skewmag-geometry 1\n";
   bool meta = true;
   for (int k = 0; k < n && meta; ++k) {
@@ -80,6 +88,10 @@ int main(int argc, char** argv) {
     if (r.has_accel) {
       s.has_accel = 1;
       std::memcpy(s.accel, r.accel_m_s2, sizeof s.accel);
+    }
+    if (r.has_gyro) {
+      s.has_gyro = 1;
+      std::memcpy(s.gyro_rad_s, r.gyro_rad_s, sizeof s.gyro_rad_s);
     }
     b.build(s, out, 0, seq++, 0);
     sd::csv_row_mag(fm, b.magnetic_field());
