@@ -29,13 +29,22 @@ constexpr int kBadRunReseed = 25;        // updates above kFitScore before the w
 constexpr double kReseedPeriod = 2.0;    // s between single-slot reseeds
 constexpr int kEligibleAge = 30;         // updates before a new hypothesis may be selected
 constexpr double kSwitchRatio = 0.8;     // hysteresis of the selection
+constexpr int kMovingLevel = 1;
+constexpr bool kGateOnHeld = false;          // Occam level of the moving-source half (see eff())
 constexpr double kEarthMargin = 1.5;     // the Earth-only model is kept unless a dipole's score
 constexpr double kEarthOffset = 0.5;     //   is below (earth − offset)/margin
 constexpr double kSigmaMaxDeg = 5.0;     // heading σ above which the estimate is not trusted
 constexpr double kTrackedUt = 1.0;       // |D| at the reference point that counts as a source
-constexpr double kHoldGrowthDegPerS = 10.0;  // σ growth of a held heading (no gyro)
+constexpr double kGradientUt = 1.0;      // its field's spread over the sensors must reach this ...
+constexpr double kGradientShare = 0.08;  // ... and this share of |D| (a dipole within ~35 baselines)
+constexpr double kHoldGrowthDegPerS = 5.0;   // σ growth of a held heading (no gyro)
+constexpr double kHoldCoastS = 1.0;      // a held heading follows the last rate this long
 constexpr double kEarthTolUt = 3.0;      // Earth-only consistency for the fallback
 constexpr double kEarthTolDipDeg = 4.0;
+// Without a trustworthy estimate: the correlation heading (flagged
+// unobservable, σ widened) rather than a held one, which on a turning
+// platform without a gyro is worse (docs/compensation.md, measured).
+constexpr bool kFallbackToFusion = true;
 constexpr int kLearnSamples = 100;       // quiet samples to learn F and I when unknown
 constexpr double kOffsetPriorUt = 2.0;   // σ of a sensor's residual offset before any rotation
 constexpr double kOffsetNoise = 0.005;   // µT/√s: the offsets' slow drift
@@ -161,7 +170,7 @@ void DipoleTracker::reset() {
   bad_run_ = 0;
   reseed_slot_ = 0;
   have_good_ = false;
-  good_heading_deg_ = good_sigma_deg_ = good_t_ = 0.0;
+  good_heading_deg_ = good_sigma_deg_ = good_t_ = good_rate_ = 0.0;
   if (learn_) {
     field_ut_ = 0.0;
     learn_f_sum_ = learn_z_sum_ = 0.0;
@@ -197,7 +206,10 @@ void DipoleTracker::learn_earth(const DipoleInput& in, const DMat3& c_pl) {
   }
 }
 
-int DipoleTracker::grid_search(const DipoleInput& in, Candidate* out, int max_out) const {
+int DipoleTracker::grid_search(const DipoleInput& in, Candidate* out, int max_out, double prior_rad,
+                               double prior_sigma_rad) const {
+  const bool prior = prior_sigma_rad > 0.0;
+  const double w_prior = prior ? (kSigmaMeasUt * kSigmaMeasUt) / (prior_sigma_rad * prior_sigma_rad) : 0.0;
   if (!out || max_out < 1 || !earth_known()) return 0;
   const DMat3 c_pl = tilt_from_accel(in.has_accel, in.accel);
   const DVec3 be = earth_l();
@@ -239,10 +251,11 @@ int DipoleTracker::grid_search(const DipoleInput& in, Candidate* out, int max_ou
   };
 
   // min over ψ of |a − cosψ·b − sinψ·c|², given the six dot products.
-  auto best_heading = [](double aa, double bb, double cc, double ab, double ac, double bc, double* psi) {
+  auto best_heading = [&](double aa, double bb, double cc, double ab, double ac, double bc, double* psi) {
     auto f = [&](double p) {
       const double c = std::cos(p), s = std::sin(p);
-      return aa + c * c * bb + s * s * cc - 2.0 * c * ab - 2.0 * s * ac + 2.0 * c * s * bc;
+      const double dp = prior ? wrap_pi(p - prior_rad) : 0.0;
+      return aa + c * c * bb + s * s * cc - 2.0 * c * ab - 2.0 * s * ac + 2.0 * c * s * bc + w_prior * dp * dp;
     };
     double best = 0.0, fbest = f(0.0);
     for (int i = 1; i < 72; ++i) {
@@ -252,8 +265,10 @@ int DipoleTracker::grid_search(const DipoleInput& in, Candidate* out, int max_ou
     }
     for (int it = 0; it < 4; ++it) {  // Newton on f'(ψ) = 0
       const double c = std::cos(best), s = std::sin(best);
-      const double d1 = 2.0 * (-c * s * bb + s * c * cc + s * ab - c * ac + (c * c - s * s) * bc);
-      const double d2 = 2.0 * (-(c * c - s * s) * bb + (c * c - s * s) * cc + c * ab + s * ac - 4.0 * c * s * bc);
+      const double dp = prior ? wrap_pi(best - prior_rad) : 0.0;
+      const double d1 = 2.0 * (-c * s * bb + s * c * cc + s * ab - c * ac + (c * c - s * s) * bc) + 2.0 * w_prior * dp;
+      const double d2 =
+          2.0 * (-(c * c - s * s) * bb + (c * c - s * s) * cc + c * ab + s * ac - 4.0 * c * s * bc) + 2.0 * w_prior;
       if (!(d2 > 0.0)) break;
       const double step = std::fmax(-5.0 * kDeg, std::fmin(5.0 * kDeg, d1 / d2));
       best -= step;
@@ -324,7 +339,15 @@ int DipoleTracker::grid_search(const DipoleInput& in, Candidate* out, int max_ou
 void DipoleTracker::seed(const DipoleInput& in, const DMat3& c_pl, bool all, int keep) {
   constexpr int kCands = kBank / 2;
   Candidate cand[kCands];
-  const int nc = grid_search(in, cand, kCands);
+  // Once running, the heading the filters predicted is the grid's prior: a
+  // single sample rarely pins the heading and the source together.
+  double prior = 0.0, prior_sigma = 0.0;
+  if (have_good_) {
+    const double since = std::fmax(0.0, in.t - good_t_);
+    prior = wrap_pi((good_heading_deg_ * kDeg) + good_rate_ * std::fmin(since, kHoldCoastS));
+    prior_sigma = (good_sigma_deg_ + kHoldGrowthDegPerS * since + 3.0) * kDeg;
+  }
+  const int nc = grid_search(in, cand, kCands, prior, prior_sigma);
   if (nc == 0) return;
   const bool have_sel = selected_ >= 0 && bank_[selected_].active;
   // The offsets belong to the sensors, not to a hypothesis: a newcomer
@@ -512,16 +535,22 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
 
   auto fallback = [&](bool earth_consistent) {
     out.unobservable = true;
-    if (earth_consistent && in.fusion_valid) {
+    if ((earth_consistent || kFallbackToFusion) && in.fusion_valid) {
       out.source = SKEWMAG_HEADING_FUSION;
       out.magnetic_heading_deg = in.fusion_heading_deg;
-      out.heading_sigma_deg = have_good_ ? std::fmax(good_sigma_deg_, 2.0) : 2.0;
+      out.heading_sigma_deg = earth_consistent ? (have_good_ ? std::fmax(good_sigma_deg_, 2.0) : 2.0)
+                                               : std::fmin(180.0, std::fmax(good_sigma_deg_, 2.0) +
+                                                                      kHoldGrowthDegPerS * (in.t - good_t_));
       return;
     }
     out.source = SKEWMAG_HEADING_HELD;
     if (have_good_) {
-      out.magnetic_heading_deg = good_heading_deg_;
-      out.heading_sigma_deg = std::fmin(180.0, good_sigma_deg_ + kHoldGrowthDegPerS * (in.t - good_t_));
+      // Held at the last good rate for a short while (a turning platform
+      // keeps turning), then still.
+      const double since = in.t - good_t_;
+      const double coast = std::fmax(0.0, std::fmin(since, kHoldCoastS));
+      out.magnetic_heading_deg = wrap_deg(good_heading_deg_ + good_rate_ * coast / kDeg);
+      out.heading_sigma_deg = std::fmin(180.0, good_sigma_deg_ + kHoldGrowthDegPerS * since);
     } else {
       out.magnetic_heading_deg = in.fusion_valid ? in.fusion_heading_deg : 0.0;
       out.heading_sigma_deg = 180.0;
@@ -587,28 +616,48 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
   }
   // Selection: the smallest accumulated NIS among those old enough, with
   // hysteresis so that two near-equal filters do not alternate.
+  // A hypothesis whose heading contradicts the last good heading (carried at
+  // its rate, its σ growing) is not eligible: a wrong (position, heading)
+  // pair can fit one stretch of samples as well as the right one.
+  const double since_good = std::fmax(0.0, in.t - good_t_);
+  const double held_rad = wrap_pi(good_heading_deg_ * kDeg + good_rate_ * std::fmin(since_good, kHoldCoastS));
+  const double held_sigma = (good_sigma_deg_ + kHoldGrowthDegPerS * since_good) * kDeg;
+  auto consistent = [&](const Hypothesis& h) {
+    if (!have_good_ || !kGateOnHeld) return true;
+    const double tol = 3.0 * std::sqrt(held_sigma * held_sigma + h.p(0, 0)) + 5.0 * kDeg;
+    return std::fabs(wrap_pi(h.x(0) - held_rad)) <= tol;
+  };
+  // Occam: a model with more freedom explains noise better, so a fixed
+  // source must beat the Earth alone, and a moving one a fixed one, by a
+  // margin (a moving source can otherwise trade its position for heading).
+  auto eff = [&](int i) {
+    const int level = i < kBank / 2 ? 1 : kMovingLevel;
+    return bank_[i].score * (level == 1 ? kEarthMargin : kEarthMargin * kEarthMargin) + kEarthOffset * level;
+  };
   int best = -1;
   for (int pass = 0; pass < 2 && best < 0; ++pass)
     for (int i = 0; i < kBank; ++i) {
       const Hypothesis& h = bank_[i];
-      if (!h.active || (pass == 0 && h.age < kEligibleAge)) continue;
-      if (best < 0 || h.score < bank_[best].score) best = i;
+      if (!h.active || (pass == 0 && (h.age < kEligibleAge || !consistent(h)))) continue;
+      if (best < 0 || eff(i) < eff(best)) best = i;
     }
   if (best >= 0) {
-    if (selected_ < 0 || !bank_[selected_].active ||
-        (best != selected_ && bank_[best].score < kSwitchRatio * bank_[selected_].score))
+    if (selected_ < 0 || !bank_[selected_].active || (best != selected_ && eff(best) < kSwitchRatio * eff(selected_)))
       selected_ = best;
   } else {
     selected_ = -1;
   }
 
   // The Earth alone while it fits and no dipole explains the data clearly better.
-  use_earth_ = earth_.active && earth_.score <= kFitScore &&
-               (selected_ < 0 || earth_.score <= kEarthMargin * bank_[selected_].score + kEarthOffset);
+  const bool earth_fits = earth_.active && earth_.score <= kFitScore;
+  if (selected_ < 0) use_earth_ = earth_fits;
+  else if (use_earth_) use_earth_ = earth_fits && !(eff(selected_) < kSwitchRatio * earth_.score);
+  else use_earth_ = earth_fits && earth_.score <= eff(selected_);
   // While a source is needed, the Earth-only model restarts from the
   // selected filter each update (so that it does not learn the source into
   // its offsets) and its score says when the source has gone.
-  if (!use_earth_ && selected_ >= 0 && bank_[selected_].active) sync_earth_from(bank_[selected_]);
+  if (!use_earth_ && selected_ >= 0 && bank_[selected_].active && bank_[selected_].score <= kFitScore)
+    sync_earth_from(bank_[selected_]);
 
   const double sel_score = use_earth_ ? earth_.score : selected_ >= 0 ? bank_[selected_].score : 0.0;
   if (selected_ >= 0 && sel_score > kFitScore) ++bad_run_;
@@ -635,7 +684,18 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
   const double d0 = use_earth_ ? 0.0 : dipole_field_ut(m, -s).norm();
   out.score = h.score;
   out.dipole_at_centre_ut = d0;
-  const bool fit_ok = h.score <= kFitScore && sigma_deg <= kSigmaMaxDeg;
+  // A source is separable from the Earth only through its gradient: a far
+  // (or on-axis) dipole is a uniform field, and a uniform field can be
+  // explained by a wrong heading as well. Its field must differ across the
+  // sensors by more than the noise and by a fair share of its field here.
+  double gradient = 0.0;
+  if (!use_earth_ && d0 >= kTrackedUt) {
+    const DVec3 centre = dipole_field_ut(m, -s);
+    for (int k = 0; k < sensors_; ++k)
+      gradient = std::fmax(gradient, (dipole_field_ut(m, q.transpose() * pos_[k] - s) - centre).norm());
+  }
+  const bool separable = use_earth_ || d0 < kTrackedUt || gradient >= std::fmax(kGradientUt, kGradientShare * d0);
+  const bool fit_ok = h.score <= kFitScore && sigma_deg <= kSigmaMaxDeg && separable;
   if (!fit_ok) {
     fallback(earth_consistent);
     return;
@@ -655,6 +715,7 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
   good_heading_deg_ = out.magnetic_heading_deg;
   good_sigma_deg_ = sigma_deg;
   good_t_ = in.t;
+  good_rate_ = h.x(1);
 }
 
 }  // namespace skewmag::fusion

@@ -102,8 +102,11 @@ class DipoleTracker {
     DVec3 position_p = DVec3::Zero();  // platform frame
     DVec3 moment_p = DVec3::Zero();
   };
-  // Writes up to `max_out` best distinct candidates, returns how many.
-  int grid_search(const DipoleInput& in, Candidate* out, int max_out) const;
+  // Writes up to `max_out` best distinct candidates, returns how many. With
+  // prior_sigma_rad > 0 the heading is also held to prior_rad (the cost then
+  // adds (ψ − prior)²/σ² to the residual over the measurement variance).
+  int grid_search(const DipoleInput& in, Candidate* out, int max_out, double prior_rad = 0.0,
+                  double prior_sigma_rad = 0.0) const;
 
  private:
   struct Hypothesis {
@@ -153,6 +156,7 @@ class DipoleTracker {
   double good_heading_deg_ = 0.0;
   double good_sigma_deg_ = 0.0;
   double good_t_ = 0.0;
+  double good_rate_ = 0.0;  // rad/s, the selected filter's ψ̇ then
 };
 
 }  // namespace skewmag::fusion

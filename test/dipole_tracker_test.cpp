@@ -1,0 +1,302 @@
+// The dipole tracker (stage 3, METHOD_DIPOLE): its physics, locating a
+// room-fixed magnet from a turntable, the honest fallback where the gradient
+// is unobservable, no heap in update, no NaN. Synthetic fields from the same
+// physics as src/sim (each sensor reads Earth + dipole at its own place).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include "fusion/dipole_tracker.hpp"
+#include "malloc_counter.hpp"
+#include "skewmag/skewmag.h"
+
+namespace {
+
+namespace sf = skewmag::fusion;
+using sf::DMat3;
+using sf::DVec3;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+constexpr double kF = 48.6, kI = 64.4;  // the simulator's Munich field
+
+// Deterministic noise, N(0,1) by Box-Muller on a 64-bit LCG.
+struct Noise {
+  std::uint64_t s = 12345;
+  double uniform() {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return (static_cast<double>(s >> 11) + 0.5) / 9007199254740992.0;
+  }
+  double normal() { return std::sqrt(-2.0 * std::log(uniform())) * std::cos(2.0 * kPi * uniform()); }
+};
+
+DMat3 rz(double a) {
+  DMat3 r;
+  r << std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a), 0, 0, 0, 1;
+  return r;
+}
+
+// The paper geometry's positions: 20 mm from p at azimuths 180°, −60°, +60°.
+sf::Settings settings3() {
+  sf::Settings s;
+  s.method = sf::Method::Dipole;
+  s.sensors = 3;
+  const double az[3] = {180.0, -60.0, 60.0};
+  for (int k = 0; k < 3; ++k) {
+    s.position_m[k][0] = 0.02 * std::cos(az[k] * kDeg);
+    s.position_m[k][1] = 0.02 * std::sin(az[k] * kDeg);
+    s.position_m[k][2] = 0.0;
+  }
+  s.positions_known = true;
+  s.reference_field_ut = kF;
+  s.reference_inclination_deg = kI;
+  return s;
+}
+
+struct Scene {
+  DVec3 src_world = DVec3::Zero();  // NED, m (magnetic north)
+  DVec3 moment_world = DVec3::Zero();
+  DVec3 uniform_world = DVec3::Zero();  // an extra uniform field, µT
+  double noise_ut = 0.3;
+  DVec3 offset[3] = {DVec3(0.6, -0.4, 0.3), DVec3(-0.5, 0.2, -0.6), DVec3(0.1, 0.7, 0.4)};
+};
+
+// One sample on a level turntable at heading psi (rad).
+sf::DipoleInput sample(const sf::Settings& s, const Scene& sc, double t, double psi, Noise& n) {
+  sf::DipoleInput in;
+  in.t = t;
+  in.valid = 7;
+  in.has_accel = true;
+  in.accel[2] = -9.81;
+  const DVec3 be(kF * std::cos(kI * kDeg), 0.0, kF * std::sin(kI * kDeg));
+  const DMat3 c_lp = rz(psi);  // platform → level
+  for (int k = 0; k < 3; ++k) {
+    const DVec3 r(s.position_m[k][0], s.position_m[k][1], s.position_m[k][2]);
+    DVec3 b = be + sc.uniform_world;
+    if (sc.moment_world.norm() > 0) b += sf::dipole_field_ut(sc.moment_world, c_lp * r - sc.src_world);
+    const DVec3 bp = c_lp.transpose() * b + sc.offset[k];
+    for (int i = 0; i < 3; ++i) in.field_ut[k][i] = bp[i] + sc.noise_ut * n.normal();
+  }
+  in.fusion_valid = true;
+  in.fusion_heading_deg = std::fmod(psi / kDeg + 360.0, 360.0);
+  return in;
+}
+
+double wrap180(double d) {
+  d = std::fmod(d + 180.0, 360.0);
+  if (d < 0) d += 360.0;
+  return d - 180.0;
+}
+
+TEST(DipoleTracker, JacobianMatchesFiniteDifferences) {
+  const DVec3 m(0.1, -0.2, 0.15), d(0.07, -0.03, 0.05);
+  const DMat3 j = sf::dipole_field_jacobian(m, d);
+  for (int c = 0; c < 3; ++c) {
+    DVec3 h = DVec3::Zero();
+    h[c] = 1e-7;
+    const DVec3 num = (sf::dipole_field_ut(m, d + h) - sf::dipole_field_ut(m, d - h)) / 2e-7;
+    for (int r = 0; r < 3; ++r) EXPECT_NEAR(j(r, c), num[r], 1e-4 * j.norm()) << r << "," << c;
+  }
+  // B = G(d)·m.
+  const DVec3 b = sf::dipole_moment_matrix(d) * m;
+  EXPECT_NEAR((b - sf::dipole_field_ut(m, d)).norm(), 0.0, 1e-12);
+  // On the axis at 0.1 m, 1 A·m² gives 2·0.1/0.001 = 200 µT.
+  EXPECT_NEAR(sf::dipole_field_ut(DVec3(1, 0, 0), DVec3(0.1, 0, 0)).x(), 200.0, 1e-9);
+}
+
+// The turntable-magnet case: a 6 mm NdFeB cube (0.22 A·m²) 12 cm from p,
+// fixed in the room, platform turning at 30°/s with sensor offsets.
+TEST(DipoleTracker, LocatesRoomFixedDipoleOnTurntable) {
+  const sf::Settings s = settings3();
+  sf::DipoleTracker tr;
+  tr.configure(s);
+  Scene sc;
+  sc.src_world = DVec3(0.12 * std::cos(30 * kDeg), 0.12 * std::sin(30 * kDeg), 0.01);
+  sc.moment_world = DVec3(0.0, 0.22, 0.0);
+  Noise n;
+  double se = 0.0, pos_err_max = 0.0, mom_err_max = 0.0;
+  int count = 0, tracked = 0;
+  for (int i = 0; i < 3000; ++i) {  // 30 s at 100 Hz
+    const double t = i * 0.01;
+    const double psi = (20.0 + 30.0 * t) * kDeg;
+    sf::DipoleResult r;
+    tr.update(sample(s, sc, t, psi, n), r);
+    ASSERT_TRUE(std::isfinite(r.magnetic_heading_deg) && std::isfinite(r.heading_sigma_deg));
+    if (t < 20.0) continue;  // judge the last 10 s
+    const double e = wrap180(r.magnetic_heading_deg - psi / kDeg);
+    se += e * e;
+    ++count;
+    if (r.tracked) {
+      ++tracked;
+      const DVec3 truth_p = rz(psi).transpose() * sc.src_world;
+      const DVec3 truth_m = rz(psi).transpose() * sc.moment_world;
+      const DVec3 est_p(r.source_position_m[0], r.source_position_m[1], r.source_position_m[2]);
+      const DVec3 est_m(r.source_moment_am2[0], r.source_moment_am2[1], r.source_moment_am2[2]);
+      pos_err_max = std::fmax(pos_err_max, (est_p - truth_p).norm());
+      mom_err_max = std::fmax(mom_err_max, (est_m - truth_m).norm() / truth_m.norm());
+    }
+  }
+  const double rmse = std::sqrt(se / count);
+  EXPECT_LT(rmse, 2.0);
+  EXPECT_GT(tracked, count * 9 / 10);
+  EXPECT_LT(pos_err_max, 0.03);  // stated tolerance: 3 cm at 12 cm
+  EXPECT_LT(mom_err_max, 0.3);   // and 30 % of the moment
+}
+
+// A uniform disturbance has no gradient: nothing separates it from the
+// Earth's field, so the tracker must say so instead of inventing a source.
+TEST(DipoleTracker, FallsBackOnUniformDisturbance) {
+  const sf::Settings s = settings3();
+  sf::DipoleTracker tr;
+  tr.configure(s);
+  Scene sc;
+  Noise n;
+  int disturbed = 0, flagged = 0, dipole_heading = 0;
+  double sigma_at_onset = 0.0, sigma_late = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    const double t = i * 0.01;
+    if (t >= 10.0) sc.uniform_world = DVec3(0.0, 15.0, 5.0);  // 15 µT east, 5 µT down, room-fixed
+    const double psi = (20.0 + 30.0 * t) * kDeg;
+    sf::DipoleResult r;
+    tr.update(sample(s, sc, t, psi, n), r);
+    ASSERT_TRUE(std::isfinite(r.magnetic_heading_deg) && std::isfinite(r.heading_sigma_deg));
+    if (t < 10.0) {
+      sigma_at_onset = r.heading_sigma_deg;
+      continue;
+    }
+    if (t < 11.0) continue;  // the scores need about a second to see it
+    ++disturbed;
+    if (r.unobservable) ++flagged;
+    if (r.source == SKEWMAG_HEADING_DIPOLE) ++dipole_heading;
+    sigma_late = r.heading_sigma_deg;
+  }
+  EXPECT_GT(flagged, disturbed * 9 / 10);
+  EXPECT_LT(dipole_heading, disturbed / 10);
+  EXPECT_GT(sigma_late, sigma_at_onset);
+}
+
+// A large source far away (a car at 4 m): a few µT, no measurable gradient
+// across 35 mm. The tracker must not claim a near source.
+TEST(DipoleTracker, FarSourceIsNotTracked) {
+  const sf::Settings s = settings3();
+  sf::DipoleTracker tr;
+  tr.configure(s);
+  Scene sc;
+  sc.src_world = DVec3(4.0, 0.0, 0.0);
+  sc.moment_world = DVec3(0.0, 0.0, 2000.0);  // 3 µT here
+  Noise n;
+  int tracked_near = 0, total = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const double t = i * 0.01;
+    const double psi = (20.0 + 30.0 * t) * kDeg;
+    sf::DipoleResult r;
+    tr.update(sample(s, sc, t, psi, n), r);
+    ASSERT_TRUE(std::isfinite(r.magnetic_heading_deg));
+    if (t < 5.0) continue;
+    ++total;
+    const double d = std::sqrt(r.source_position_m[0] * r.source_position_m[0] +
+                               r.source_position_m[1] * r.source_position_m[1] +
+                               r.source_position_m[2] * r.source_position_m[2]);
+    if (r.tracked && d < 0.3 && !r.unobservable) ++tracked_near;
+  }
+  EXPECT_LT(tracked_near, total / 10);
+}
+
+TEST(DipoleTracker, UpdateNeverAllocates) {
+  const sf::Settings s = settings3();
+  sf::DipoleTracker tr;
+  tr.configure(s);
+  Scene sc;
+  sc.src_world = DVec3(0.1, 0.05, 0.0);
+  sc.moment_world = DVec3(0.2, 0.0, 0.0);
+  Noise n;
+  sf::DipoleInput inputs[400];
+  for (int i = 0; i < 400; ++i) inputs[i] = sample(s, sc, i * 0.01, (30.0 * i * 0.01) * kDeg, n);
+  long calls = 0;
+  {
+    malloc_counter::Scope heap;
+    sf::DipoleResult r;
+    for (const auto& in : inputs) tr.update(in, r);  // seeds, reseeds and updates
+    calls = heap.calls();
+  }
+  EXPECT_EQ(calls, 0);
+}
+
+TEST(DipoleTracker, NeverNaNOnHostileInput) {
+  const sf::Settings s = settings3();
+  sf::DipoleTracker tr;
+  tr.configure(s);
+  Noise n;
+  for (int i = 0; i < 500; ++i) {
+    sf::DipoleInput in;
+    in.t = (i % 50 == 0) ? in.t : i * 0.01;  // repeated and backwards times too
+    in.valid = static_cast<std::uint8_t>(i % 8);
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) in.field_ut[k][a] = (i % 7 == 0 ? 5000.0 : 60.0) * (n.uniform() - 0.5);
+    in.has_accel = i % 3 != 0;
+    in.accel[0] = n.normal();
+    in.accel[2] = -9.81;
+    in.fusion_valid = i % 2 == 0;
+    in.fusion_heading_deg = 123.0;
+    sf::DipoleResult r;
+    tr.update(in, r);
+    ASSERT_TRUE(std::isfinite(r.magnetic_heading_deg)) << i;
+    ASSERT_TRUE(std::isfinite(r.heading_sigma_deg)) << i;
+    ASSERT_GE(r.magnetic_heading_deg, 0.0);
+    ASSERT_LT(r.magnetic_heading_deg, 360.0);
+    for (int a = 0; a < 3; ++a) ASSERT_TRUE(std::isfinite(r.source_position_m[a]) && std::isfinite(r.source_moment_am2[a]));
+  }
+}
+
+// Through the C API: METHOD_DIPOLE needs positions; with them it runs and
+// reports where its heading came from.
+TEST(DipoleTrackerApi, MethodDipoleNeedsPositionsAndReportsSource) {
+  skewmag_fusion_config c;
+  skewmag_fusion_config_default(&c);
+  c.method = SKEWMAG_METHOD_DIPOLE;
+  EXPECT_EQ(skewmag_fusion_config_check(&c), SKEWMAG_ERR_INVALID_ARGUMENT);
+  const sf::Settings s = settings3();
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 3; ++i) c.position_m[k][i] = s.position_m[k][i];
+  c.reference_field_ut = kF;
+  c.reference_inclination_deg = kI;
+  skewmag_mounting_preset_rotations(SKEWMAG_MOUNTING_ALIGNED, 3, c.mounting);
+  ASSERT_EQ(skewmag_fusion_config_check(&c), SKEWMAG_OK);
+  skewmag_fusion* f = nullptr;
+  ASSERT_EQ(skewmag_fusion_create(&c, &f), SKEWMAG_OK);
+  Scene sc;
+  sc.src_world = DVec3(0.12 * std::cos(30 * kDeg), 0.12 * std::sin(30 * kDeg), 0.01);
+  sc.moment_world = DVec3(0.0, 0.22, 0.0);
+  Noise n;
+  skewmag_output o;
+  int tracked = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const sf::DipoleInput in = sample(s, sc, i * 0.01, (20.0 + 30.0 * i * 0.01) * kDeg, n);
+    skewmag_sample_set ss;
+    std::memset(&ss, 0, sizeof ss);
+    ss.struct_size = sizeof ss;
+    ss.sensor_count = 3;
+    ss.t = in.t;
+    std::memcpy(ss.field_ut, in.field_ut, sizeof ss.field_ut);
+    ss.has_accel = 1;
+    ss.accel[2] = -9.81;
+    std::memset(&o, 0, sizeof o);
+    o.struct_size = sizeof o;
+    ASSERT_EQ(skewmag_fusion_update(f, &ss, &o), SKEWMAG_OK);
+    if (o.status & SKEWMAG_OUT_SOURCE_TRACKED) ++tracked;
+  }
+  EXPECT_GT(tracked, 1000);
+  EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_DIPOLE);
+  skewmag_output last;
+  std::memset(&last, 0, sizeof last);
+  last.struct_size = sizeof last;
+  ASSERT_EQ(skewmag_fusion_last_output(f, &last), SKEWMAG_OK);
+  EXPECT_EQ(last.heading_source, o.heading_source);
+  EXPECT_EQ(last.magnetic_heading_deg, o.magnetic_heading_deg);
+  EXPECT_EQ(last.source_position_m[0], o.source_position_m[0]);
+  skewmag_fusion_destroy(f);
+}
+
+}  // namespace
