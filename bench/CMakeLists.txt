@@ -5,7 +5,7 @@
 # after the benchmark table; `ctest -L bench` (the bench test preset) runs it.
 find_package(benchmark REQUIRED)
 
-add_executable(skewmag_bench fusion_bench.cpp extras.cpp)
+add_executable(skewmag_bench fusion_bench.cpp extras.cpp dipole_bench.cpp)
 target_link_libraries(skewmag_bench PRIVATE skewmag_internal benchmark::benchmark skewmag_warnings)
 # The naive oracle and the synthetic streams live with the tests.
 target_include_directories(skewmag_bench PRIVATE ${PROJECT_SOURCE_DIR}/test ${CMAKE_CURRENT_SOURCE_DIR})
