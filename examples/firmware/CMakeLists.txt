@@ -45,12 +45,15 @@ set(src ${PROJECT_SOURCE_DIR}/src)
 # Only what the firmware uses: the C API of the fusion (init, not create),
 # the engine and mountings, the AK8963 driver. Only Engine<float, 3> is
 # compiled (SKEWMAG_ENGINE_FLOAT_ONLY, SKEWMAG_ENGINE_SENSORS; other
-# configurations report ERR_UNSUPPORTED).
+# configurations report ERR_UNSUPPORTED). The 1.1 stages after the engine
+# (detector, dipole tracker, gyro aiding; double precision, soft-float here)
+# are left out (SKEWMAG_NO_STAGES): the image is the engine-plus-driver
+# budget of docs/performance.md, and its outputs say evidence_mask 0.
 add_library(skewmag_fw_core OBJECT
   ${src}/c_api/fusion_api.cpp ${src}/fusion/fusion.cpp ${src}/fusion/mounting.cpp ${src}/driver/ak8963.cpp)
 target_include_directories(skewmag_fw_core PUBLIC ${PROJECT_SOURCE_DIR}/include ${src})
 target_compile_definitions(skewmag_fw_core PUBLIC SKEWMAG_STATIC_DEFINE SKEWMAG_ENGINE_FLOAT_ONLY
-  SKEWMAG_ENGINE_SENSORS=3 SKEWMAG_NO_HEAP EIGEN_NO_MALLOC EIGEN_DONT_VECTORIZE)
+  SKEWMAG_ENGINE_SENSORS=3 SKEWMAG_NO_HEAP SKEWMAG_NO_STAGES SKEWMAG_NO_DIPOLE_TRACKER EIGEN_NO_MALLOC EIGEN_DONT_VECTORIZE)
 target_link_libraries(skewmag_fw_core PUBLIC Eigen3::Eigen PRIVATE skewmag_warnings)
 
 set(ld ${CMAKE_CURRENT_SOURCE_DIR}/cortex_m4f.ld)

@@ -21,7 +21,13 @@ struct RunResult {
 
 // Bytes reserved for the fusion: λ = 50, n = 3, float needs less than this on
 // both Cortex-M4F and x86-64 (checked at run time against skewmag_fusion_size).
+// The image leaves the 1.1 stages out (SKEWMAG_NO_STAGES); the host run of
+// the same app links the whole library, whose handle also holds them.
+#ifdef SKEWMAG_NO_STAGES
 constexpr std::size_t kFusionArenaBytes = 5120;
+#else
+constexpr std::size_t kFusionArenaBytes = 8192;
+#endif
 
 // Runs `passes` times over the built-in log.
 RunResult run(std::uint32_t passes);

@@ -190,9 +190,9 @@ void write_config(const sf::Settings& s, skewmag_fusion_config* c) {
   c->gyro_mag_sigma_deg = s.gyro_mag_sigma_deg;
 }
 
-// Handle layout in one block: [skewmag_fusion_s | engine | ring].
+// Handle layout in one block: [skewmag_fusion_s | engine | ring | dipole tracker].
 struct Layout {
-  std::size_t engine_offset, ring_offset, total, align;
+  std::size_t engine_offset, ring_offset, dipole_offset, total, align;
 };
 
 std::size_t align_up(std::size_t v, std::size_t a) { return (v + a - 1) / a * a; }
@@ -202,8 +202,10 @@ Layout layout_for(const sf::Settings& s) {
   Layout l;
   l.align = alignof(skewmag_fusion_s) > e.engine_align ? alignof(skewmag_fusion_s) : e.engine_align;
   l.engine_offset = align_up(sizeof(skewmag_fusion_s), e.engine_align);
+  if (e.dipole_align > l.align) l.align = e.dipole_align;
   l.ring_offset = align_up(l.engine_offset + e.engine_size, alignof(double));
-  l.total = l.ring_offset + e.ring_bytes;
+  l.dipole_offset = align_up(l.ring_offset + e.ring_bytes, e.dipole_align);
+  l.total = e.dipole_size ? l.dipole_offset + e.dipole_size : l.ring_offset + e.ring_bytes;
   return l;
 }
 
@@ -446,7 +448,8 @@ skewmag_status skewmag_fusion_init(const skewmag_fusion_config* config, void* me
     if (reinterpret_cast<std::uintptr_t>(memory) % l.align != 0) return SKEWMAG_ERR_ALIGNMENT;
     unsigned char* base = static_cast<unsigned char*>(memory);
     skewmag_fusion* f = new (base) skewmag_fusion_s{kMagic, false, sf::Fusion{}};
-    f->fusion.attach(s, base + l.engine_offset, base + l.ring_offset);
+    f->fusion.attach(s, base + l.engine_offset, base + l.ring_offset,
+                     l.dipole_offset < l.total ? base + l.dipole_offset : nullptr);
     *fusion = f;
     return SKEWMAG_OK;
   }

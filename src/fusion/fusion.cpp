@@ -76,24 +76,54 @@ const EngineOps* ops_for(const Settings& s) {
 
 }  // namespace
 
-bool Fusion::supported(const Settings& s) { return ops_for(s)->size != 0; }
+// The firmware's SKEWMAG_NO_STAGES leaves every stage after the engine out.
+#if defined(SKEWMAG_NO_STAGES) && !defined(SKEWMAG_NO_DIPOLE_TRACKER)
+#define SKEWMAG_NO_DIPOLE_TRACKER
+#endif
+// A firmware image may leave the dipole tracker out (SKEWMAG_NO_DIPOLE_TRACKER:
+// it is most of the flash); METHOD_DIPOLE is then ERR_UNSUPPORTED.
+bool Fusion::supported(const Settings& s) {
+#ifdef SKEWMAG_NO_DIPOLE_TRACKER
+  if (s.method == Method::Dipole) return false;
+#endif
+  return ops_for(s)->size != 0;
+}
 
 EngineLayout Fusion::layout(const Settings& s) {
   const EngineOps* ops = ops_for(s);
-  return EngineLayout{ops->size, ops->align, ops->ring_bytes(s)};
+  EngineLayout l{ops->size, ops->align, ops->ring_bytes(s)};
+#ifndef SKEWMAG_NO_DIPOLE_TRACKER
+  if (s.method == Method::Dipole) {
+    l.dipole_size = sizeof(DipoleTracker);
+    l.dipole_align = alignof(DipoleTracker);
+  }
+#endif
+  return l;
 }
 
-void Fusion::attach(const Settings& s, void* engine_memory, void* ring_memory) {
+void Fusion::attach(const Settings& s, void* engine_memory, void* ring_memory, void* dipole_memory) {
   settings_ = s;
   for (auto& c : calibration_) c = Calibration{};
   ops_ = ops_for(s);
   engine_ = ops_->construct(engine_memory, s, ring_memory);
   for (int k = 0; k < s.sensors; ++k) push_transform(k);
+#ifndef SKEWMAG_NO_STAGES
   detector_.init(s);
-  dipole_.configure(s);
+#endif
+  dipole_ = nullptr;
+#ifndef SKEWMAG_NO_DIPOLE_TRACKER
+  if (s.method == Method::Dipole) {
+    dipole_ = new (dipole_memory) DipoleTracker;
+    dipole_->configure(s);
+  }
+#else
+  (void)dipole_memory;
+#endif
   dipole_result_ = DipoleResult{};
   detection_ = DetectorResult{};
+#ifndef SKEWMAG_NO_STAGES
   gyro_.configure(s);
+#endif
 }
 
 void Fusion::set_calibration(int sensor, const Calibration& c) {
@@ -125,11 +155,17 @@ void Fusion::push_transform(int k) {
 
 void Fusion::reset() {
   ops_->reset(engine_);
+#ifndef SKEWMAG_NO_STAGES
   detector_.reset();
-  dipole_.reset();
+#endif
+#ifndef SKEWMAG_NO_DIPOLE_TRACKER
+  if (dipole_) dipole_->reset();
+#endif
   dipole_result_ = DipoleResult{};
   detection_ = DetectorResult{};
+#ifndef SKEWMAG_NO_STAGES
   gyro_.reset();
+#endif
 }
 
 // The engine decided which readings are valid (valid_mask); the same
@@ -178,7 +214,11 @@ void Fusion::write_dipole(skewmag_output& out) const {
 void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) {
   // (1) the engine: calibration, the configured method, heading.
   ops_->update(engine_, in, out);
-  platform_fields(in, out.valid_mask);
+
+#ifndef SKEWMAG_NO_STAGES
+  // The stages after the engine work on µT in double; without them (detection
+  // off, no dipole) the paper's method costs what the engine costs.
+  if (settings_.detection || dipole_) platform_fields(in, out.valid_mask);
 
   // (2) the detector: evidence, score, SKEWMAG_OUT_DISTURBED.
   DetectorInput di;
@@ -193,7 +233,8 @@ void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) {
   write_detection(out);
 
   // (3) the dipole tracker: heading and near source estimated together.
-  if (settings_.method == Method::Dipole) {
+#ifndef SKEWMAG_NO_DIPOLE_TRACKER
+  if (dipole_) {
     DipoleInput d;
     d.t = in.t;
     d.valid = static_cast<std::uint8_t>(out.valid_mask);
@@ -205,19 +246,23 @@ void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) {
     d.fusion_heading_deg = out.magnetic_heading_deg;
     d.detector_known = settings_.detection;
     d.detector_disturbed = detection_.disturbed;
-    dipole_.update(d, dipole_result_);
+    dipole_->update(d, dipole_result_);
     write_dipole(out);
   }
+#endif
 
   // (4) gyroscope aiding: propagates through what (2) and (3) flagged.
   gyro_.update(in, out);
+#endif
 }
 
 void Fusion::last_output(skewmag_output& out) const {
   ops_->last_output(engine_, out);
   write_detection(out);
   write_dipole(out);
+#ifndef SKEWMAG_NO_STAGES
   gyro_.apply_last(out);
+#endif
 }
 
 }  // namespace skewmag::fusion

@@ -19,6 +19,10 @@ struct EngineLayout {
   std::size_t engine_size = 0;
   std::size_t engine_align = 0;
   std::size_t ring_bytes = 0;
+  // METHOD_DIPOLE's tracker (a bank of filters, tens of KiB): only in the
+  // handles that run it, so the other methods stay window + a constant.
+  std::size_t dipole_size = 0;
+  std::size_t dipole_align = 1;
 };
 
 class Fusion {
@@ -30,8 +34,10 @@ class Fusion {
   static EngineLayout layout(const Settings& s);
 
   // Builds the engine in engine_memory (engine_size bytes, engine_align
-  // aligned) with its window in ring_memory (ring_bytes, any alignment of S).
-  void attach(const Settings& s, void* engine_memory, void* ring_memory);
+  // aligned) with its window in ring_memory (ring_bytes, any alignment of S),
+  // and the dipole tracker in dipole_memory (dipole_size bytes, dipole_align
+  // aligned; nullptr when dipole_size is 0).
+  void attach(const Settings& s, void* engine_memory, void* ring_memory, void* dipole_memory);
 
   void set_calibration(int sensor, const Calibration& c);
   const Calibration& calibration(int sensor) const { return calibration_[sensor]; }
@@ -60,13 +66,17 @@ class Fusion {
   Calibration calibration_[kMaxSensors];
   const EngineOps* ops_ = nullptr;
   void* engine_ = nullptr;
+#ifndef SKEWMAG_NO_STAGES
   GyroAiding gyro_;  // stage 4
+#endif
   // A = mounting · misalignment · soft_iron and the hard iron, in double.
   double a_[kMaxSensors][3][3] = {};
   double h_[kMaxSensors][3] = {};
   double platform_ut_[kMaxSensors][3] = {};
+#ifndef SKEWMAG_NO_STAGES
   Detector detector_;
-  DipoleTracker dipole_;  // stage 3, METHOD_DIPOLE only
+#endif
+  DipoleTracker* dipole_ = nullptr;  // stage 3, METHOD_DIPOLE only (in the handle block)
   DipoleResult dipole_result_;
   DetectorResult detection_;
 };
