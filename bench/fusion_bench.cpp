@@ -156,7 +156,7 @@ void bm_fusion(benchmark::State& st, skewmag_fusion_config c) {
   const sf::EngineLayout l = sf::Fusion::layout(s);
   Aligned engine(l.engine_size, l.engine_align), ring(l.ring_bytes + 8, alignof(double));
   sf::Fusion f;
-  f.attach(s, engine.p, ring.p);
+  f.attach(s, engine.p, ring.p, nullptr);
   skewmag_output out = testsupport::empty_output();
   for (const auto& x : in) f.update(x, out);
   std::size_t i = 0;
