@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -159,6 +160,31 @@ TEST(GyroAiding, VerticalRateIsTiltAware) {
   EXPECT_NEAR(sf::GyroAiding::vertical_rate_dps(wz, nullptr), 0.5 / kDeg, 1e-9);
 }
 
+TEST(GyroAiding, StepsAsideWhenPitchedSteeply) {
+  const double up[3] = {0.0, 0.0, -9.81};
+  const double p70[3] = {9.81 * std::sin(70 * kDeg), 0.0, -9.81 * std::cos(70 * kDeg)};
+  EXPECT_TRUE(sf::GyroAiding::level_enough(up));
+  EXPECT_FALSE(sf::GyroAiding::level_enough(p70));
+  Bench b(0.0);
+  for (int i = 0; i < 300; ++i) b.step(false, 0.0);
+  ASSERT_TRUE(b.g.running());
+  skewmag_sample_set in;
+  std::memset(&in, 0, sizeof in);
+  in.struct_size = sizeof in;
+  in.sensor_count = 3;
+  in.t = b.t + kDt;
+  in.has_gyro = in.has_accel = 1;
+  for (int i = 0; i < 3; ++i) in.accel[i] = p70[i];
+  skewmag_output o;
+  std::memset(&o, 0, sizeof o);
+  o.status = SKEWMAG_OUT_HEADING_VALID;
+  o.magnetic_heading_deg = 123.0;
+  b.g.update(in, o);
+  EXPECT_FALSE(b.g.running());
+  EXPECT_EQ(o.magnetic_heading_deg, 123.0);  // the earlier stages' heading stands
+  EXPECT_FALSE(o.status & SKEWMAG_OUT_GYRO_AIDED);
+}
+
 TEST(GyroAiding, NeverStartsFromAFlaggedHeading) {
   Bench b(0.0);
   const skewmag_output o = b.step(true, 20.0);
@@ -291,6 +317,32 @@ TEST(GyroAidingApi, ConfigDefaultsAndValidation) {
   std::memset(&o, 0, sizeof o);
   o.struct_size = sizeof o;
   EXPECT_EQ(skewmag_fusion_update(f, &s, &o), SKEWMAG_ERR_NOT_FINITE);
+}
+
+TEST(GyroAidingApi, OlderStructSizesGetTheDefaults) {
+  // A 1.0 caller's config (up to mounting) and sample set (up to accel):
+  // aiding defaults to on, and such a sample set has no gyro.
+  skewmag_fusion_config c;
+  skewmag_fusion_config_default(&c);
+  c.struct_size = static_cast<uint32_t>(offsetof(skewmag_fusion_config, position_m));
+  skewmag_fusion* f = nullptr;
+  ASSERT_EQ(skewmag_fusion_create(&c, &f), SKEWMAG_OK);
+  skewmag_fusion_config back;
+  back.struct_size = sizeof back;
+  ASSERT_EQ(skewmag_fusion_get_config(f, &back), SKEWMAG_OK);
+  EXPECT_EQ(back.gyro_aiding, 1u);
+  EXPECT_EQ(back.gyro_mag_sigma_deg, 10.0);
+  skewmag_sample_set s = sample(0.0, 0.0, 0.0, true);  // has_gyro beyond the 1.0 size: not read
+  s.struct_size = static_cast<uint32_t>(offsetof(skewmag_sample_set, has_gyro));
+  skewmag_output o;
+  std::memset(&o, 0, sizeof o);
+  o.struct_size = sizeof o;
+  for (int i = 0; i < 200; ++i) {
+    s.t = i * kDt;
+    ASSERT_EQ(skewmag_fusion_update(f, &s, &o), SKEWMAG_OK);
+  }
+  EXPECT_FALSE(o.status & SKEWMAG_OUT_GYRO_AIDED);
+  skewmag_fusion_destroy(f);
 }
 
 TEST(GyroAidingApi, NeverNaNUnderHostileInput) {

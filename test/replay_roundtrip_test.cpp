@@ -152,11 +152,17 @@ TEST(ReplayRoundTrip, BenchTableShape) {
   sim::BenchResult r;
   ASSERT_EQ(sim::run_accuracy_bench(o, &r, nullptr), SKEWMAG_OK);
   const auto& methods = sim::bench_methods();
-  ASSERT_EQ(methods.size(), 4u);
+  // Table II's four rows first, then the methods beyond the paper.
+  ASSERT_GE(methods.size(), 4u);
   EXPECT_DOUBLE_EQ(methods[3].paper_perturbed_deg, 12.74);
-  ASSERT_EQ(r.clean.size(), 4u);
-  ASSERT_EQ(r.perturbed.size(), 4u);
-  ASSERT_EQ(r.scenarios.size(), 5u);
+  ASSERT_EQ(r.clean.size(), methods.size());
+  ASSERT_EQ(r.perturbed.size(), methods.size());
+  ASSERT_EQ(r.scenarios.size(), 6u);  // clean, 3 perturbed, corridor, magnet-left
+  for (std::size_t m = 0; m < methods.size(); ++m) {
+    EXPECT_EQ(r.clean[m].samples, 400u) << methods[m].label;
+    EXPECT_EQ(r.perturbed[m].samples, 3u * 400u) << methods[m].label;
+    EXPECT_TRUE(std::isfinite(r.perturbed[m].rmse_deg())) << methods[m].label;
+  }
   for (std::size_t m = 0; m < 4; ++m) {
     EXPECT_EQ(r.clean[m].samples, 400u);
     EXPECT_EQ(r.perturbed[m].samples, 3u * 400u);

@@ -48,6 +48,13 @@ double GyroAiding::vertical_rate_dps(const double (&w)[3], const double* accel) 
   return (w[1] * d[1] + w[2] * d[2]) / c2 * kDegPerRad;
 }
 
+bool GyroAiding::level_enough(const double (&f)[3]) {
+  const double n2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+  // cos²θ = (f_y² + f_z²)/|f|²
+  const double c = std::cos(kMaxPitchDeg / kDegPerRad);
+  return f[1] * f[1] + f[2] * f[2] >= c * c * n2;
+}
+
 void GyroAiding::start(double z_deg, double r_deg2) {
   running_ = true;
   psi_deg_ = wrap_deg(z_deg);
@@ -69,6 +76,15 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o) {
     return;
   }
   const double rate = vertical_rate_dps(in.gyro_rad_s, in.has_accel ? in.accel : nullptr);
+  if (in.has_accel && !level_enough(in.accel)) {
+    // Pitched steeply, ψ̇ = (q d_y + r d_z)/cos²θ amplifies every error of the
+    // tilt; the filter steps aside and starts afresh when the platform is
+    // back within kMaxPitchDeg.
+    running_ = false;
+    seen_ = false;
+    clean_s_ = 0.0;
+    return;
+  }
 
   // What stages 1-3 offer as a correction, and how much it is worth.
   const std::uint32_t st = o.status;

@@ -41,6 +41,8 @@ class GyroAiding {
   // A gap longer than this between gyro samples restarts the filter (the rate
   // in between is unknown).
   static constexpr double kMaxGapS = 1.0;
+  // Beyond this pitch (from the accelerometer) the stage steps aside.
+  static constexpr double kMaxPitchDeg = 60.0;
   // Upper bound of the reported σ: beyond it a heading says nothing.
   static constexpr double kMaxSigmaDeg = 180.0;
 
@@ -66,6 +68,8 @@ class GyroAiding {
   // ψ̇ = (q d_y + r d_z)/(d_y² + d_z²). Near θ = ±90° (no defined heading) the
   // projection ω·d is used instead.
   static double vertical_rate_dps(const double (&gyro_rad_s)[3], const double* accel);
+  // Whether the specific force f (m/s², platform) is within kMaxPitchDeg of level.
+  static bool level_enough(const double (&f)[3]);
 
  private:
   void start(double z_deg, double r_deg2);
