@@ -23,7 +23,10 @@ def test_new_output_fields_are_exposed():
 
 
 def test_gyro_aids_the_heading_and_reports_its_sigma():
-    f = skewmag.Fusion()
+    # Detection off: a noise-free synthetic field is not what the detector is
+    # tuned for (its correlation evidence flags the flat z axis), and this
+    # tests the gyro's plumbing, not the detector.
+    f = skewmag.Fusion(detection=0)
     m = paper_mounting()
     rate = 12.0  # deg/s
     outs = []
@@ -35,7 +38,7 @@ def test_gyro_aids_the_heading_and_reports_its_sigma():
     assert 0.0 < last.heading_sigma_deg < 2.0
     assert abs(diff(last.magnetic_heading_deg, rate * 3.99)) < 0.5
     # The batch path takes the gyro too and gives the same outputs.
-    g = skewmag.Fusion()
+    g = skewmag.Fusion(detection=0)
     batch = g.update_batch([i * 0.01 for i in range(400)],
                            [sensor_fields(m, rate * i * 0.01) for i in range(400)],
                            gyro=[(0.0, 0.0, math.radians(rate))] * 400)

@@ -22,7 +22,10 @@ fn angle_diff(a: f64, b: f64) -> f64 {
 
 #[test]
 fn gyro_aided_output_reports_source_and_sigma() {
-    let config = Config::new();
+    // Detection off: a noise-free synthetic field is not what the detector is
+    // tuned for, and this tests the gyro's plumbing.
+    let mut config = Config::new();
+    config.as_raw_mut().detection = 0;
     assert!(config.gyro_aiding());
     let mut fusion = Fusion::new(&config).unwrap();
     let rate = 12.0_f64;
