@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "sim/bench.hpp"
 #include "sim/plot.hpp"
 #include "sim/scenario.hpp"
 
@@ -23,7 +24,9 @@ TEST(SimPlot, RendersEveryMethodAndTheReference) {
   sim::HeadingPlot plot;
   plot.title = "a <test> & title";
   ASSERT_EQ(sim::build_heading_plot(recs, g, true, &plot), SKEWMAG_OK);
-  ASSERT_EQ(plot.estimates.size(), 4u);
+  std::size_t replayable = 0;  // every library method of the bench, not the AHRS baseline
+  for (const sim::BenchMethod& m : sim::bench_methods()) replayable += m.ahrs_baseline ? 0 : 1;
+  ASSERT_EQ(plot.estimates.size(), replayable);
   for (const auto& e : plot.estimates) {
     EXPECT_EQ(e.y.size(), recs.size());
     EXPECT_GT(e.rmse_deg, 0.0);

@@ -24,20 +24,23 @@ skewmag_status build_heading_plot(const std::vector<io::Record>& records, const 
     }
   if (p.t.empty()) return SKEWMAG_ERR_NOT_DETERMINED;
   if (!any_dist) p.disturbance.clear();
-  static const char* const kColors[] = {"#d62728", "#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b"};
+  static const char* const kColors[] = {"#d62728", "#1f77b4", "#ff7f0e", "#2ca02c",
+                                        "#9467bd", "#8c564b", "#e377c2", "#17becf"};
   std::size_t ci = 0;
   for (const BenchMethod& m : bench_methods()) {
+    if (m.ahrs_baseline) continue;  // a benchmark model, not a library replay
     io::ReplayOptions o;
     o.method = m.method;
     o.window = m.window;
     o.geometry = geometry;
     o.use_accel = use_accel;
+    o.use_gyro = m.gyro;
     io::Replayer rp;
     skewmag_status st = rp.init(o, geometry.sensors);
     if (st != SKEWMAG_OK) return st;
     PlotSeries s;
     s.label = m.label;
-    s.color = kColors[ci++ % 6];
+    s.color = kColors[ci++ % 8];
     skewmag_output y;
     for (const io::Record& r : records) {
       if ((st = rp.step(r, &y)) != SKEWMAG_OK) return st;

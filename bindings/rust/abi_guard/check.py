@@ -159,7 +159,10 @@ def check_functions(bindings, workdir, functions, quiet):
         return False
     c_file = os.path.join(workdir, "abi_guard_functions.c")
     with open(c_file, "w") as f:
-        f.write('#include "skewmag/skewmag.h"\n#include "rs_functions.h"\n')
+        # A function may also have a same-name convenience macro
+        # (skewmag_fusion_config_default): the redeclarations need the names.
+        undefs = "".join("#undef %s\n" % name for name in sorted(functions))
+        f.write('#include "skewmag/skewmag.h"\n' + undefs + '#include "rs_functions.h"\n')
     # -Wno-array-parameter: `double r[9]` and `double *r` are the same
     # parameter type; gcc only warns about the spelling.
     done = subprocess.run([CC, "-std=c11", "-Wall", "-Wextra", "-Werror", "-Wno-array-parameter",
