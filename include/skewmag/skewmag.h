@@ -84,11 +84,11 @@ extern "C" {
 /* The version this header describes. The ABI major is SKEWMAG_VERSION_MAJOR;
  * it equals the number in the SONAME (libskewmag.so.1). */
 #define SKEWMAG_VERSION_MAJOR 1
-#define SKEWMAG_VERSION_MINOR 0
+#define SKEWMAG_VERSION_MINOR 1
 #define SKEWMAG_VERSION_PATCH 0
 #define SKEWMAG_VERSION_NUMBER \
   (SKEWMAG_VERSION_MAJOR * 10000 + SKEWMAG_VERSION_MINOR * 100 + SKEWMAG_VERSION_PATCH)
-#define SKEWMAG_VERSION_STRING "1.0.0"
+#define SKEWMAG_VERSION_STRING "1.1.0"
 
 /* The version of the library actually loaded, as SKEWMAG_VERSION_NUMBER.
  * A host may check skewmag_version() / 10000 == SKEWMAG_VERSION_MAJOR and
