@@ -145,6 +145,40 @@ TEST(DipoleTracker, LocatesRoomFixedDipoleOnTurntable) {
   EXPECT_LT(mom_err_max, 0.3);   // and 30 % of the moment
 }
 
+// From one viewpoint a wrong (position, heading) pair fits as well as the
+// right one (the bench's startup locks, 57 deg off at t = 1 s): a dipole
+// hypothesis is believed only once the platform has turned 90 deg since it
+// was seeded (3 s at 30 deg/s here); then it must lock onto the right heading.
+TEST(DipoleTracker, NeedsRotationBeforeBelievingADipole) {
+  const sf::Settings s = settings3();
+  sf::DipoleTracker tr;
+  tr.configure(s);
+  Scene sc;
+  sc.src_world = DVec3(0.12 * std::cos(30 * kDeg), 0.12 * std::sin(30 * kDeg), 0.01);
+  sc.moment_world = DVec3(0.0, 0.22, 0.0);
+  Noise n;
+  double se = 0.0;
+  int count = 0, dipole_early = 0, unobservable_early = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const double t = i * 0.01;
+    const double psi = (20.0 + 30.0 * t) * kDeg;
+    sf::DipoleResult r;
+    tr.update(sample(s, sc, t, psi, n), r);
+    ASSERT_TRUE(std::isfinite(r.magnetic_heading_deg) && std::isfinite(r.heading_sigma_deg));
+    if (t < 2.5) {  // under 75 deg turned
+      dipole_early += r.source == SKEWMAG_HEADING_DIPOLE && r.tracked;
+      unobservable_early += r.unobservable;
+    }
+    if (t < 20.0) continue;
+    const double e = wrap180(r.magnetic_heading_deg - psi / kDeg);
+    se += e * e;
+    ++count;
+  }
+  EXPECT_EQ(dipole_early, 0);
+  EXPECT_GT(unobservable_early, 100);  // said so, not silently
+  EXPECT_LT(std::sqrt(se / count), 2.0);
+}
+
 // A uniform disturbance has no gradient: nothing separates it from the
 // Earth's field, so the tracker must say so instead of inventing a source.
 TEST(DipoleTracker, FallsBackOnUniformDisturbance) {

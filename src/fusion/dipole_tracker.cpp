@@ -28,6 +28,11 @@ constexpr double kFitScore = 4.0;        // mean NIS per axis the model may reac
 constexpr int kBadRunReseed = 25;        // updates above kFitScore before the whole bank is reseeded
 constexpr double kReseedPeriod = 2.0;    // s between single-slot reseeds
 constexpr int kEligibleAge = 80;         // updates before a new hypothesis may be selected
+// One viewpoint rarely separates (source position, heading): a wrong pair fits
+// it as well as the right one. A dipole hypothesis is believed only once the
+// platform has turned this much since it was seeded (its rotation samples the
+// room-fixed source from several directions).
+constexpr double kMinTurnRad = 90.0 * kPi / 180.0;
 constexpr double kSwitchRatio = 0.8;     // hysteresis of the selection
 constexpr int kMovingLevel = 1;
 constexpr bool kGateOnHeld = false;          // Occam level of the moving-source half (see eff())
@@ -387,6 +392,7 @@ void DipoleTracker::seed(const DipoleInput& in, const DMat3& c_pl, bool all, int
     // A newcomer must prove itself against the incumbents.
     h.score = have_sel ? std::fmax(1.0, sel_score) * 1.5 : 1.0;
     h.age = 0;
+    h.turned = 0.0;
     project(h);
   };
   if (all) {
@@ -608,6 +614,7 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
     predict(h, dt, i >= kBank / 2, false);
     correct(h, in, c_pl, false);
     ++h.age;
+    h.turned += std::fabs(h.x(1)) * dt;
   }
   if (earth_.active) {
     predict(earth_, dt, false, true);
@@ -695,7 +702,8 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
       gradient = std::fmax(gradient, (dipole_field_ut(m, q.transpose() * pos_[k] - s) - centre).norm());
   }
   const bool separable = use_earth_ || d0 < kTrackedUt || gradient >= std::fmax(kGradientUt, kGradientShare * d0);
-  const bool fit_ok = h.score <= kFitScore && sigma_deg <= kSigmaMaxDeg && separable;
+  const bool turned_enough = use_earth_ || h.turned >= kMinTurnRad;
+  const bool fit_ok = h.score <= kFitScore && sigma_deg <= kSigmaMaxDeg && separable && turned_enough;
   if (!fit_ok) {
     fallback(earth_consistent);
     return;

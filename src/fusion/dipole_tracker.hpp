@@ -114,6 +114,7 @@ class DipoleTracker {
     Cov p;
     double score = 0.0;   // exponentially weighted NIS per measured axis
     int age = 0;          // updates since seeded
+    double turned = 0.0;  // rad the platform turned (by this filter's ψ̇) since seeded
     bool active = false;
   };
 
