@@ -1,5 +1,6 @@
 #include "fusion/fusion.hpp"
 
+#include <cmath>
 #include <new>
 #include <type_traits>
 
@@ -155,6 +156,7 @@ void Fusion::push_transform(int k) {
 
 void Fusion::reset() {
   ops_->reset(engine_);
+  sigma_deg_ = last_good_sigma_deg_ = last_good_t_ = 0.0;
 #ifndef SKEWMAG_NO_STAGES
   detector_.reset();
 #endif
@@ -254,6 +256,86 @@ void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) {
   // (4) gyroscope aiding: propagates through what (2) and (3) flagged.
   gyro_.update(in, out);
 #endif
+  fusion_sigma(in, out);
+}
+
+// Per-axis white noise of one calibrated sensor, µT (the AK8963's 0.15 µT LSB
+// and the chip's noise, docs/simulator.md); the heading σ rate while held.
+constexpr double kSensorNoiseUt = 0.5;
+constexpr double kHeldSigmaGrowthDps = 1.0;
+constexpr double kMaxSigmaDeg = 180.0;
+
+// The raw, Kalman and correlation methods (and the dipole tracker's fallback
+// when it left σ at 0) get a 1σ from what the sample set itself shows: the
+// fused field's noise over its horizontal part, the sensors' disagreement in
+// direction (a near source), and — with a reference intensity — the norm's
+// departure from it as a bound on a uniform disturbance's bias. While no
+// heading can be computed, the last σ grows.
+void Fusion::fusion_sigma(const skewmag_sample_set& in, skewmag_output& out) {
+  if (out.heading_sigma_deg > 0.0) {  // a stage gave one
+    sigma_deg_ = 0.0;
+    return;
+  }
+  const bool valid = (out.status & SKEWMAG_OUT_HEADING_VALID) && !(out.status & SKEWMAG_OUT_HEADING_HELD);
+  if (!valid) {
+    const double grown = last_good_sigma_deg_ > 0.0
+                             ? last_good_sigma_deg_ + kHeldSigmaGrowthDps * std::fabs(in.t - last_good_t_)
+                             : kMaxSigmaDeg;
+    sigma_deg_ = std::fmin(grown, kMaxSigmaDeg);
+    out.heading_sigma_deg = sigma_deg_;
+    return;
+  }
+  // The vertical: gravity when given, else the platform's z axis.
+  double down[3] = {0.0, 0.0, 1.0};
+  if (in.has_accel) {
+    const double a = std::sqrt(in.accel[0] * in.accel[0] + in.accel[1] * in.accel[1] + in.accel[2] * in.accel[2]);
+    for (int i = 0; i < 3; ++i) down[i] = -in.accel[i] / a;
+  }
+  auto horizontal = [&](const double* b, double* h) {
+    const double v = b[0] * down[0] + b[1] * down[1] + b[2] * down[2];
+    for (int i = 0; i < 3; ++i) h[i] = b[i] - v * down[i];
+    return std::sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+  };
+  double hf[3];
+  const double bh = horizontal(out.field_ut, hf);
+  int used = 0;
+  for (int k = 0; k < settings_.sensors; ++k) used += (out.used_mask >> k) & 1u;
+  if (!(bh > 1e-6) || used == 0) {
+    sigma_deg_ = kMaxSigmaDeg;
+    out.heading_sigma_deg = sigma_deg_;
+    return;
+  }
+  const double noise = kSensorNoiseUt / std::sqrt(static_cast<double>(used)) / bh;  // rad
+  double spread2 = 0.0;  // mean squared angle between a sensor's and the fused horizontal field
+  int spread_n = 0;
+  if (settings_.detection || dipole_) {  // platform_ut_ holds this update's fields
+    for (int k = 0; k < settings_.sensors; ++k) {
+      if (!((out.used_mask >> k) & 1u)) continue;
+      double hk[3];
+      if (!(horizontal(platform_ut_[k], hk) > 1e-6)) continue;
+      const double c[3] = {hk[1] * hf[2] - hk[2] * hf[1], hk[2] * hf[0] - hk[0] * hf[2],
+                           hk[0] * hf[1] - hk[1] * hf[0]};
+      const double cross = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+      const double dot = hk[0] * hf[0] + hk[1] * hf[1] + hk[2] * hf[2];
+      const double ang = std::atan2(cross, dot);
+      spread2 += ang * ang;
+      ++spread_n;
+    }
+    if (spread_n > 1) spread2 /= spread_n - 1;  // the fused field is their mean
+    else spread2 = 0.0;
+  }
+  double bias = 0.0;
+  if (settings_.reference_field_ut > 0.0) {
+    const double norm = std::sqrt(out.field_ut[0] * out.field_ut[0] + out.field_ut[1] * out.field_ut[1] +
+                                  out.field_ut[2] * out.field_ut[2]);
+    bias = std::fabs(norm - settings_.reference_field_ut) / bh;
+  }
+  const double rad = std::sqrt(noise * noise + spread2 + bias * bias);
+  sigma_deg_ = std::fmin(rad * (180.0 / 3.14159265358979323846), kMaxSigmaDeg);
+  if (!std::isfinite(sigma_deg_)) sigma_deg_ = kMaxSigmaDeg;
+  last_good_sigma_deg_ = sigma_deg_;
+  last_good_t_ = in.t;
+  out.heading_sigma_deg = sigma_deg_;
 }
 
 void Fusion::last_output(skewmag_output& out) const {
@@ -263,6 +345,7 @@ void Fusion::last_output(skewmag_output& out) const {
 #ifndef SKEWMAG_NO_STAGES
   gyro_.apply_last(out);
 #endif
+  if (sigma_deg_ > 0.0) out.heading_sigma_deg = sigma_deg_;
 }
 
 }  // namespace skewmag::fusion

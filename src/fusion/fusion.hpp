@@ -61,6 +61,7 @@ class Fusion {
   void platform_fields(const skewmag_sample_set& in, std::uint32_t valid_mask);
   void write_detection(skewmag_output& out) const;
   void write_dipole(skewmag_output& out) const;
+  void fusion_sigma(const skewmag_sample_set& in, skewmag_output& out);
 
   Settings settings_;
   Calibration calibration_[kMaxSensors];
@@ -79,6 +80,10 @@ class Fusion {
   DipoleTracker* dipole_ = nullptr;  // stage 3, METHOD_DIPOLE only (in the handle block)
   DipoleResult dipole_result_;
   DetectorResult detection_;
+  // Stage (5): the heading σ of the methods that give none themselves.
+  double sigma_deg_ = 0.0;        // the latest update's, for last_output
+  double last_good_sigma_deg_ = 0.0;
+  double last_good_t_ = 0.0;
 };
 
 }  // namespace skewmag::fusion
