@@ -255,10 +255,12 @@ void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) {
 
   // (4) gyroscope aiding: propagates through what (2) and (3) flagged.
   gyro_.update(in, out);
-#endif
+  // (5) a heading σ for the methods that give none.
   fusion_sigma(in, out);
+#endif
 }
 
+#ifndef SKEWMAG_NO_STAGES
 // Per-axis white noise of one calibrated sensor, µT (the AK8963's 0.15 µT LSB
 // and the chip's noise, docs/simulator.md); the heading σ rate while held.
 constexpr double kSensorNoiseUt = 0.5;
@@ -337,6 +339,7 @@ void Fusion::fusion_sigma(const skewmag_sample_set& in, skewmag_output& out) {
   last_good_t_ = in.t;
   out.heading_sigma_deg = sigma_deg_;
 }
+#endif  // SKEWMAG_NO_STAGES
 
 void Fusion::last_output(skewmag_output& out) const {
   ops_->last_output(engine_, out);
