@@ -11,7 +11,8 @@
 namespace skewmag::sim {
 
 skewmag_status build_heading_plot(const std::vector<io::Record>& records, const io::Geometry& geometry,
-                                  bool use_accel, HeadingPlot* out) {
+                                  bool use_accel, HeadingPlot* out, double reference_field_ut,
+                                  double reference_inclination_deg) {
   if (!out) return SKEWMAG_ERR_NULL;
   HeadingPlot p;
   bool any_dist = false;
@@ -35,6 +36,8 @@ skewmag_status build_heading_plot(const std::vector<io::Record>& records, const 
     o.geometry = geometry;
     o.use_accel = use_accel;
     o.use_gyro = m.gyro;
+    o.reference_field_ut = reference_field_ut;
+    o.reference_inclination_deg = reference_inclination_deg;
     io::Replayer rp;
     skewmag_status st = rp.init(o, geometry.sensors);
     if (st != SKEWMAG_OK) return st;

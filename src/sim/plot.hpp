@@ -26,11 +26,14 @@ struct HeadingPlot {
   std::vector<double> disturbance;   // µT at p (empty: no panel)
 };
 
-// Replays `records` with the Table II methods (raw, kalman, correlation
-// λ=10 and λ=50) through the library and fills the plot. Records without
+// Replays `records` with the library methods of the accuracy bench
+// (bench_methods(): Table II's and the 1.1 ones, each with its gyro setting)
+// and fills the plot; the reference field (µT, degrees; 0 = unknown) is what
+// the detector and the dipole tracker are given. Records without
 // heading_ref are skipped. ERR_NOT_DETERMINED when no record has one.
 skewmag_status build_heading_plot(const std::vector<io::Record>& records, const io::Geometry& geometry,
-                                  bool use_accel, HeadingPlot* out);
+                                  bool use_accel, HeadingPlot* out, double reference_field_ut = 0.0,
+                                  double reference_inclination_deg = 0.0);
 
 // The SVG document (UTF-8).
 std::string render_heading_svg(const HeadingPlot& plot);

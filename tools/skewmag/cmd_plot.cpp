@@ -110,6 +110,7 @@ int run_plot(int argc, char** argv) {
 
   std::vector<io::Record> records;
   io::Geometry g;
+  double ref_ut = 0.0, ref_inc = 0.0;  // the Earth's field, for the detector and the dipole tracker
   io::ParseError perr;
   int n = 3;
   std::string what = file;
@@ -123,6 +124,8 @@ int run_plot(int argc, char** argv) {
     sim::SimulationSpec spec;
     if (sim::make_scenario(scenario, seed, g, &spec) != SKEWMAG_OK) return 1;
     if (duration > 0.0) spec.duration_s = duration;
+    ref_ut = spec.scene.earth.total_ut;
+    ref_inc = spec.scene.earth.inclination_deg;
     sim::simulate(spec, seed, [&](const io::Record& r) {
       if (r.t >= from && r.t <= to) records.push_back(r);
       return true;
@@ -147,10 +150,19 @@ int run_plot(int argc, char** argv) {
       if (r.t >= from && r.t <= to) records.push_back(r);
     if (st != SKEWMAG_ERR_NOT_READY) return fail_parse(file.c_str(), reader.error());
     if (const char* s = reader.metadata_value("scenario")) what = file + " (" + s + ")";
+    // As replay: the simulator's "# earth_field: F uT, I inc deg, D dec deg".
+    if (const char* ef = reader.metadata_value("earth_field")) {
+      double f = 0.0, inc = 0.0;
+      if (std::sscanf(ef, "%lf uT, I %lf", &f, &inc) == 2 && f >= 1.0 && f <= 200.0 && inc >= -90.0 &&
+          inc <= 90.0) {
+        ref_ut = f;
+        ref_inc = inc;
+      }
+    }
   }
   sim::HeadingPlot plot;
   plot.title = title.empty() ? "Heading vs reference: " + what : title;
-  const skewmag_status st = sim::build_heading_plot(records, g, !no_tilt, &plot);
+  const skewmag_status st = sim::build_heading_plot(records, g, !no_tilt, &plot, ref_ut, ref_inc);
   if (st == SKEWMAG_ERR_NOT_DETERMINED) {
     std::fprintf(stderr, "skewmag plot: no row has heading_ref in the chosen span\n");
     return 1;
