@@ -196,3 +196,51 @@ TEST(DatasetIo, WriterRoundTrip) {
   }
   EXPECT_EQ(t.r.next(&r), SKEWMAG_ERR_NOT_READY);
 }
+
+TEST(DatasetIo, EarthFieldMetadata) {
+  double f = -1.0, inc = -1.0;
+  {
+    TextReader t("# earth_field: 48.123 uT, I 64.500 deg, D 3.000 deg\n" + std::string(kHeader));
+    ASSERT_EQ(t.open(), SKEWMAG_OK);
+    ASSERT_TRUE(earth_field_from_log_metadata(t.r, &f, &inc));
+    EXPECT_DOUBLE_EQ(f, 48.123);
+    EXPECT_DOUBLE_EQ(inc, 64.5);
+  }
+  // Absent, malformed or out of range: false, and the outputs keep their values.
+  for (const char* meta : {"", "# earth_field: strong\n", "# earth_field: 500 uT, I 60 deg\n",
+                           "# earth_field: 48 uT, I 95 deg\n"}) {
+    TextReader t(std::string(meta) + kHeader);
+    ASSERT_EQ(t.open(), SKEWMAG_OK);
+    f = inc = 7.0;
+    EXPECT_FALSE(earth_field_from_log_metadata(t.r, &f, &inc)) << meta;
+    EXPECT_EQ(f, 7.0);
+    EXPECT_EQ(inc, 7.0);
+  }
+}
+
+TEST(DatasetIo, SampleSetFromRecordPassesAccelAndGyroOnlyWhenAsked) {
+  Record r;
+  r.t = 1.5;
+  r.sensors = 2;
+  r.field_ut[1][2] = 40.0;
+  r.flags[0] = SKEWMAG_SAMPLE_MISSING;
+  r.has_accel = r.has_gyro = true;
+  r.accel_m_s2[2] = -9.81;
+  r.gyro_rad_s[2] = 0.25;
+  skewmag_sample_set s = sample_set_from_record(r, true, true);
+  EXPECT_EQ(s.struct_size, sizeof s);
+  EXPECT_EQ(s.sensor_count, 2u);
+  EXPECT_EQ(s.t, 1.5);
+  EXPECT_EQ(s.field_ut[1][2], 40.0);
+  EXPECT_EQ(s.flags[0], SKEWMAG_SAMPLE_MISSING);
+  EXPECT_EQ(s.has_accel, 1u);
+  EXPECT_EQ(s.accel[2], -9.81);
+  EXPECT_EQ(s.has_gyro, 1u);
+  EXPECT_EQ(s.gyro_rad_s[2], 0.25);
+  s = sample_set_from_record(r, false, false);
+  EXPECT_EQ(s.has_accel, 0u);
+  EXPECT_EQ(s.has_gyro, 0u);
+  EXPECT_EQ(s.gyro_rad_s[2], 0.0);
+  r.has_gyro = false;
+  EXPECT_EQ(sample_set_from_record(r, true, true).has_gyro, 0u);
+}

@@ -175,14 +175,7 @@ class ReplaySource final : public Source {
     }
     // The Earth's field from the simulator's '# earth_field:' line, as
     // `skewmag replay` reads it (the detector's norm and dip evidence).
-    if (const char* ef = reader_.metadata_value("earth_field")) {
-      double f = 0.0, inc = 0.0;
-      if (std::sscanf(ef, "%lf uT, I %lf", &f, &inc) == 2 && f >= 1.0 && f <= 200.0 && inc >= -90.0 &&
-          inc <= 90.0) {
-        fc.reference_field_ut = f;
-        fc.reference_inclination_deg = inc;
-      }
-    }
+    io::earth_field_from_log_metadata(reader_, &fc.reference_field_ut, &fc.reference_inclination_deg);
     const skewmag_status st = skewmag_fusion_create(&fc, &fusion_);
     if (st != SKEWMAG_OK) return fail(status_text("fusion", st));
     builder_.frame_id = o.frame_id;
@@ -219,23 +212,8 @@ class ReplaySource final : public Source {
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
     }
     s->acquired_monotonic_ns = monotonic_ns();
-    // The sample set exactly as io::Replayer (skewmag replay) builds it.
-    std::memset(&s->set, 0, sizeof s->set);
-    s->set.struct_size = sizeof s->set;
-    s->set.sensor_count = static_cast<std::uint32_t>(r.sensors);
-    s->set.t = r.t;
-    for (int k = 0; k < r.sensors; ++k) {
-      std::memcpy(s->set.field_ut[k], r.field_ut[k], sizeof s->set.field_ut[k]);
-      s->set.flags[k] = r.flags[k];
-    }
-    if (r.has_accel) {
-      s->set.has_accel = 1;
-      std::memcpy(s->set.accel, r.accel_m_s2, sizeof s->set.accel);
-    }
-    if (r.has_gyro) {  // as `skewmag replay` (its default --gyro): gyroscope aiding
-      s->set.has_gyro = 1;
-      std::memcpy(s->set.gyro_rad_s, r.gyro_rad_s, sizeof s->set.gyro_rad_s);
-    }
+    // The sample set exactly as io::Replayer (skewmag replay, default --gyro) builds it.
+    s->set = io::sample_set_from_record(r, true, true);
     std::memset(&s->out, 0, sizeof s->out);
     s->out.struct_size = sizeof s->out;
     st = skewmag_fusion_update(fusion_, &s->set, &s->out);

@@ -90,23 +90,7 @@ skewmag_status skewmag_log_read(skewmag_log* log, skewmag_sample_set* sample, sk
       if (st == SKEWMAG_ERR_PARSE || st == SKEWMAG_ERR_IO) set_error(error, log->reader.error());
       return st;
     }
-    skewmag_sample_set s;
-    std::memset(&s, 0, sizeof s);
-    s.struct_size = sizeof s;
-    s.sensor_count = static_cast<uint32_t>(r.sensors);
-    s.t = r.t;
-    for (int k = 0; k < r.sensors; ++k) {
-      std::memcpy(s.field_ut[k], r.field_ut[k], sizeof s.field_ut[k]);
-      s.flags[k] = r.flags[k];
-    }
-    if (r.has_accel) {
-      s.has_accel = 1;
-      std::memcpy(s.accel, r.accel_m_s2, sizeof s.accel);
-    }
-    if (r.has_gyro) {
-      s.has_gyro = 1;
-      std::memcpy(s.gyro_rad_s, r.gyro_rad_s, sizeof s.gyro_rad_s);
-    }
+    const skewmag_sample_set s = io::sample_set_from_record(r, true, true);
     copy_out(s, sample);
     if (extras) {
       skewmag_log_extras e;

@@ -322,6 +322,37 @@ bool geometry_from_log_metadata(const DatasetReader& r, Geometry* g) {
   return true;
 }
 
+bool earth_field_from_log_metadata(const DatasetReader& r, double* total_ut, double* inclination_deg) {
+  const char* v = r.metadata_value("earth_field");
+  double f = 0.0, inc = 0.0;
+  if (!v || !total_ut || !inclination_deg || std::sscanf(v, "%lf uT, I %lf", &f, &inc) != 2) return false;
+  if (!(f >= 1.0 && f <= 200.0 && inc >= -90.0 && inc <= 90.0)) return false;
+  *total_ut = f;
+  *inclination_deg = inc;
+  return true;
+}
+
+skewmag_sample_set sample_set_from_record(const Record& r, bool use_accel, bool use_gyro) {
+  skewmag_sample_set s;
+  std::memset(&s, 0, sizeof s);
+  s.struct_size = sizeof s;
+  s.sensor_count = static_cast<uint32_t>(r.sensors);
+  s.t = r.t;
+  for (int k = 0; k < r.sensors; ++k) {
+    std::memcpy(s.field_ut[k], r.field_ut[k], sizeof s.field_ut[k]);
+    s.flags[k] = r.flags[k];
+  }
+  if (use_accel && r.has_accel) {
+    s.has_accel = 1;
+    std::memcpy(s.accel, r.accel_m_s2, sizeof s.accel);
+  }
+  if (use_gyro && r.has_gyro) {
+    s.has_gyro = 1;
+    std::memcpy(s.gyro_rad_s, r.gyro_rad_s, sizeof s.gyro_rad_s);
+  }
+  return s;
+}
+
 // ---------------------------------------------------------------------------
 
 DatasetWriter::~DatasetWriter() { close(); }

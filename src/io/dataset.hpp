@@ -111,6 +111,15 @@ class DatasetReader {
 struct Geometry;
 bool geometry_from_log_metadata(const DatasetReader& reader, Geometry* out);
 
+// The Earth's field `skewmag simulate` records as
+// '# earth_field: F uT, I inc deg, D dec deg'; false (outputs untouched) when
+// the file has none or it does not parse into F in [1, 200] µT, I in [-90, 90]°.
+bool earth_field_from_log_metadata(const DatasetReader& reader, double* total_ut, double* inclination_deg);
+
+// The sample set a row gives the fusion: fields and flags, and the row's
+// accelerometer / gyro where it has them and the caller asks for them.
+skewmag_sample_set sample_set_from_record(const Record& r, bool use_accel, bool use_gyro);
+
 class DatasetWriter {
  public:
   DatasetWriter() = default;

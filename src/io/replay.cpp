@@ -115,23 +115,7 @@ skewmag_status Replayer::init(const ReplayOptions& o, int sensors) {
 skewmag_status Replayer::step(const Record& r, skewmag_output* out) {
   if (!fusion_) return SKEWMAG_ERR_STATE;
   if (r.sensors != sensors_) return SKEWMAG_ERR_SENSOR_COUNT;
-  skewmag_sample_set s;
-  std::memset(&s, 0, sizeof s);
-  s.struct_size = sizeof s;
-  s.sensor_count = static_cast<uint32_t>(r.sensors);
-  s.t = r.t;
-  for (int k = 0; k < r.sensors; ++k) {
-    std::memcpy(s.field_ut[k], r.field_ut[k], sizeof s.field_ut[k]);
-    s.flags[k] = r.flags[k];
-  }
-  if (use_accel_ && r.has_accel) {
-    s.has_accel = 1;
-    std::memcpy(s.accel, r.accel_m_s2, sizeof s.accel);
-  }
-  if (use_gyro_ && r.has_gyro) {
-    s.has_gyro = 1;
-    std::memcpy(s.gyro_rad_s, r.gyro_rad_s, sizeof s.gyro_rad_s);
-  }
+  const skewmag_sample_set s = sample_set_from_record(r, use_accel_, use_gyro_);
   skewmag_output o;
   std::memset(&o, 0, sizeof o);
   o.struct_size = sizeof o;

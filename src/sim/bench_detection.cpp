@@ -119,19 +119,7 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
       DetectionCounts counts;
       std::size_t samples = 0;
       simulate(spec, seed, [&](const io::Record& r) {
-        skewmag_sample_set s;
-        std::memset(&s, 0, sizeof s);
-        s.struct_size = sizeof s;
-        s.sensor_count = static_cast<uint32_t>(r.sensors);
-        s.t = r.t;
-        for (int k = 0; k < r.sensors; ++k) {
-          std::memcpy(s.field_ut[k], r.field_ut[k], sizeof s.field_ut[k]);
-          s.flags[k] = r.flags[k];
-        }
-        if (r.has_accel) {
-          s.has_accel = 1;
-          std::memcpy(s.accel, r.accel_m_s2, sizeof s.accel);
-        }
+        const skewmag_sample_set s = io::sample_set_from_record(r, true, false);
         skewmag_output y;
         std::memset(&y, 0, sizeof y);
         y.struct_size = sizeof y;

@@ -150,15 +150,7 @@ int run_plot(int argc, char** argv) {
       if (r.t >= from && r.t <= to) records.push_back(r);
     if (st != SKEWMAG_ERR_NOT_READY) return fail_parse(file.c_str(), reader.error());
     if (const char* s = reader.metadata_value("scenario")) what = file + " (" + s + ")";
-    // As replay: the simulator's "# earth_field: F uT, I inc deg, D dec deg".
-    if (const char* ef = reader.metadata_value("earth_field")) {
-      double f = 0.0, inc = 0.0;
-      if (std::sscanf(ef, "%lf uT, I %lf", &f, &inc) == 2 && f >= 1.0 && f <= 200.0 && inc >= -90.0 &&
-          inc <= 90.0) {
-        ref_ut = f;
-        ref_inc = inc;
-      }
-    }
+    io::earth_field_from_log_metadata(reader, &ref_ut, &ref_inc);  // as replay
   }
   sim::HeadingPlot plot;
   plot.title = title.empty() ? "Heading vs reference: " + what : title;

@@ -201,14 +201,8 @@ int run_replay(int argc, char** argv) {
   if (reference_field > 0.0) {
     ro.reference_field_ut = reference_field;
     ro.reference_inclination_deg = inclination;
-  } else if (const char* ef = reader.metadata_value("earth_field")) {
-    // The simulator's "F uT, I inc deg, D dec deg".
-    double f = 0.0, inc = 0.0;
-    if (std::sscanf(ef, "%lf uT, I %lf", &f, &inc) == 2 && f >= 1.0 && f <= 200.0 && inc >= -90.0 &&
-        inc <= 90.0) {
-      ro.reference_field_ut = f;
-      ro.reference_inclination_deg = inc;
-    }
+  } else {
+    io::earth_field_from_log_metadata(reader, &ro.reference_field_ut, &ro.reference_inclination_deg);
   }
   if (!calibration.empty()) ro.calibration_file = calibration.c_str();
   io::Replayer rp;
