@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -324,6 +325,53 @@ TEST(GeomagApi, ApplyDeclinationToFusionConfig) {
   EXPECT_EQ(skewmag_geomag_apply_declination(&f, nullptr), SKEWMAG_ERR_NULL);
   c.struct_size = 8;
   EXPECT_EQ(skewmag_geomag_apply_declination(&f, &c), SKEWMAG_ERR_STRUCT_SIZE);
+}
+
+TEST(GeomagApi, ApplyDeclinationTakesA10SizedConfig) {
+  // A 1.0 caller passes the 1.0 struct_size; declination_deg is in it.
+  REQUIRE_REFERENCE(cof, "WMM2025.COF");
+  Model m;
+  ASSERT_EQ(load_text(cof, &m), SKEWMAG_OK);
+  const skewmag_geomag_field f = eval(m.handle, -80, 240, 0, 2025.0);
+  skewmag_fusion_config c;
+  ASSERT_EQ(skewmag_fusion_config_default(&c), SKEWMAG_OK);
+  c.struct_size = static_cast<uint32_t>(offsetof(skewmag_fusion_config, position_m));
+  ASSERT_EQ(skewmag_geomag_apply_declination(&f, &c), SKEWMAG_OK);
+  EXPECT_NEAR(c.declination_deg, 68.78, 0.005);
+}
+
+TEST(GeomagApi, ApplyFieldSetsDeclinationAndReference) {
+  REQUIRE_REFERENCE(cof, "WMM2025.COF");
+  Model m;
+  ASSERT_EQ(load_text(cof, &m), SKEWMAG_OK);
+  const skewmag_geomag_field f = eval(m.handle, -80, 240, 0, 2025.0);
+  skewmag_fusion_config c, before;
+  ASSERT_EQ(skewmag_fusion_config_default(&c), SKEWMAG_OK);
+  before = c;
+  ASSERT_EQ(skewmag_geomag_apply_field(&f, &c), SKEWMAG_OK);
+  EXPECT_NEAR(c.declination_deg, 68.78, 0.005);
+  EXPECT_DOUBLE_EQ(c.reference_field_ut, f.total_nt / 1000.0);
+  EXPECT_DOUBLE_EQ(c.reference_inclination_deg, f.inclination_deg);
+  EXPECT_EQ(skewmag_fusion_config_check(&c), SKEWMAG_OK);
+  skewmag_fusion_config only = c;
+  only.declination_deg = before.declination_deg;
+  only.reference_field_ut = before.reference_field_ut;
+  only.reference_inclination_deg = before.reference_inclination_deg;
+  EXPECT_EQ(std::memcmp(&only, &before, sizeof c), 0) << "only the three fields may change";
+
+  // Refusals leave the config as it was.
+  const skewmag_fusion_config applied = c;
+  skewmag_geomag_field bad = f;
+  bad.inclination_deg = NAN;
+  EXPECT_EQ(skewmag_geomag_apply_field(&bad, &c), SKEWMAG_ERR_NOT_FINITE);
+  bad = f;
+  bad.total_nt = 250000.0;  // 250 µT: no Earth's field
+  EXPECT_EQ(skewmag_geomag_apply_field(&bad, &c), SKEWMAG_ERR_OUT_OF_RANGE);
+  EXPECT_EQ(std::memcmp(&c, &applied, sizeof c), 0);
+  EXPECT_EQ(skewmag_geomag_apply_field(nullptr, &c), SKEWMAG_ERR_NULL);
+  EXPECT_EQ(skewmag_geomag_apply_field(&f, nullptr), SKEWMAG_ERR_NULL);
+  c.struct_size = static_cast<uint32_t>(offsetof(skewmag_fusion_config, position_m));  // 1.0-sized
+  EXPECT_EQ(skewmag_geomag_apply_field(&f, &c), SKEWMAG_ERR_STRUCT_SIZE);
 }
 
 TEST(GeomagDate, DecimalYear) {

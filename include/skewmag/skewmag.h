@@ -670,6 +670,7 @@ typedef struct skewmag_api {
   skewmag_status (*geomag_apply_declination)(const skewmag_geomag_field *field, skewmag_fusion_config *config);
   /* since 1.1 (present when struct_size covers them) */
   skewmag_status (*fusion_config_default_sized)(skewmag_fusion_config *config, size_t size);
+  skewmag_status (*geomag_apply_field)(const skewmag_geomag_field *field, skewmag_fusion_config *config);
 } skewmag_api;
 
 /* The table for `version` (1 ..= SKEWMAG_API_VERSION of the loaded library),

@@ -100,6 +100,7 @@ static const skewmag_api kApiV1 = {
     skewmag_geomag_apply_declination,
     // since 1.1
     skewmag_fusion_config_default_sized,
+    skewmag_geomag_apply_field,
 };
 
 const skewmag_api* skewmag_get_api(uint32_t version) {

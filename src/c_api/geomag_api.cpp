@@ -258,15 +258,35 @@ skewmag_status skewmag_geomag_apply_declination(const skewmag_geomag_field* fiel
   if (!field || !config) return SKEWMAG_ERR_NULL;
   if (!struct_size_ok(field, field->struct_size, kFieldSizeV1, sizeof(skewmag_geomag_field)))
     return SKEWMAG_ERR_STRUCT_SIZE;
-  // declination_deg is a field of the first released config, so any
-  // accepted struct_size holds it.
-  if (!struct_size_ok(config, config->struct_size, sizeof(skewmag_fusion_config),
-                      sizeof(skewmag_fusion_config)))
+  // declination_deg is a field of the first released config, so a 1.0
+  // caller's smaller struct holds it too.
+  if (!struct_size_ok(config, config->struct_size, kConfigSizeV1, sizeof(skewmag_fusion_config)))
     return SKEWMAG_ERR_STRUCT_SIZE;
   const double d = field->declination_deg;
   if (!is_finite(d)) return SKEWMAG_ERR_NOT_FINITE;
   if (d < -180.0 || d > 180.0) return SKEWMAG_ERR_OUT_OF_RANGE;
   config->declination_deg = d;
+  return SKEWMAG_OK;
+}
+
+skewmag_status skewmag_geomag_apply_field(const skewmag_geomag_field* field, skewmag_fusion_config* config) {
+  if (!field || !config) return SKEWMAG_ERR_NULL;
+  if (!struct_size_ok(field, field->struct_size, kFieldSizeV1, sizeof(skewmag_geomag_field)))
+    return SKEWMAG_ERR_STRUCT_SIZE;
+  // The reference fields arrived in 1.1: a 1.0-sized config cannot take them.
+  constexpr std::size_t kNeeded =
+      offsetof(skewmag_fusion_config, reference_inclination_deg) + sizeof(double);
+  if (!struct_size_ok(config, config->struct_size, kNeeded, sizeof(skewmag_fusion_config)))
+    return SKEWMAG_ERR_STRUCT_SIZE;
+  const double d = field->declination_deg, f = field->total_nt / 1000.0, i = field->inclination_deg;
+  if (!is_finite(d) || !is_finite(f) || !is_finite(i)) return SKEWMAG_ERR_NOT_FINITE;
+  // The ranges skewmag_fusion_config_check accepts for these fields (the
+  // Earth's field is 22–67 µT everywhere; [1, 200] µT is the config's).
+  if (d < -180.0 || d > 180.0 || i < -90.0 || i > 90.0 || !(f >= 1.0) || f > 200.0)
+    return SKEWMAG_ERR_OUT_OF_RANGE;
+  config->declination_deg = d;
+  config->reference_field_ut = f;
+  config->reference_inclination_deg = i;
   return SKEWMAG_OK;
 }
 

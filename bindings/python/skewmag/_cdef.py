@@ -494,6 +494,8 @@ skewmag_status skewmag_geomag_decimal_year(int32_t year, int32_t month, int32_t 
 double *decimal_year);
 skewmag_status skewmag_geomag_apply_declination(const skewmag_geomag_field *field,
 skewmag_fusion_config *config);
+skewmag_status skewmag_geomag_apply_field(const skewmag_geomag_field *field,
+skewmag_fusion_config *config);
 typedef struct skewmag_api {
 uint32_t struct_size;
 uint32_t api_version;
@@ -586,6 +588,7 @@ skewmag_status (*geomag_evaluate)(const skewmag_geomag_model *model, double lati
 skewmag_status (*geomag_decimal_year)(int32_t year, int32_t month, int32_t day, double *decimal_year);
 skewmag_status (*geomag_apply_declination)(const skewmag_geomag_field *field, skewmag_fusion_config *config);
 skewmag_status (*fusion_config_default_sized)(skewmag_fusion_config *config, size_t size);
+skewmag_status (*geomag_apply_field)(const skewmag_geomag_field *field, skewmag_fusion_config *config);
 } skewmag_api;
 typedef const skewmag_api *(*PFN_skewmag_get_api)(uint32_t version);
 const skewmag_api *skewmag_get_api(uint32_t version);

@@ -4517,6 +4517,12 @@ extern "C" {
         config: *mut skewmag_fusion_config,
     ) -> skewmag_status;
 }
+extern "C" {
+    pub fn skewmag_geomag_apply_field(
+        field: *const skewmag_geomag_field,
+        config: *mut skewmag_fusion_config,
+    ) -> skewmag_status;
+}
 #[repr(C)]
 #[derive(Debug, Copy, Clone)]
 pub struct skewmag_api {
@@ -4994,12 +5000,18 @@ pub struct skewmag_api {
     pub fusion_config_default_sized: ::core::option::Option<
         unsafe extern "C" fn(config: *mut skewmag_fusion_config, size: usize) -> skewmag_status,
     >,
+    pub geomag_apply_field: ::core::option::Option<
+        unsafe extern "C" fn(
+            field: *const skewmag_geomag_field,
+            config: *mut skewmag_fusion_config,
+        ) -> skewmag_status,
+    >,
 }
 #[test]
 fn bindgen_test_layout_skewmag_api() {
     assert_eq!(
         ::core::mem::size_of::<skewmag_api>(),
-        712usize,
+        720usize,
         concat!("Size of: ", stringify!(skewmag_api))
     );
     assert_eq!(
@@ -6537,6 +6549,23 @@ fn bindgen_test_layout_skewmag_api() {
         );
     }
     test_field_fusion_config_default_sized();
+    fn test_field_geomag_apply_field() {
+        assert_eq!(
+            unsafe {
+                let uninit = ::core::mem::MaybeUninit::<skewmag_api>::uninit();
+                let ptr = uninit.as_ptr();
+                ::core::ptr::addr_of!((*ptr).geomag_apply_field) as usize - ptr as usize
+            },
+            712usize,
+            concat!(
+                "Offset of field: ",
+                stringify!(skewmag_api),
+                "::",
+                stringify!(geomag_apply_field)
+            )
+        );
+    }
+    test_field_geomag_apply_field();
 }
 pub type PFN_skewmag_get_api =
     ::core::option::Option<unsafe extern "C" fn(version: u32) -> *const skewmag_api>;
