@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "command.hpp"
+#include "geomag_query.hpp"
 #include "skewmag/geomag.h"
 
 namespace {
@@ -31,18 +32,6 @@ bool parse_number(const char* s, double* out) {
   if (end == s || *end != '\0') return false;
   *out = v;
   return true;
-}
-
-// "YYYY-MM-DD" -> the library's decimal year; anything else must be a number.
-bool parse_date(const char* s, double* year, char* label, std::size_t label_size) {
-  int y = 0, m = 0, d = 0, used = 0;
-  if (std::sscanf(s, "%d-%d-%d%n", &y, &m, &d, &used) == 3 && s[used] == '\0') {
-    if (skewmag_geomag_decimal_year(y, m, d, year) != SKEWMAG_OK) return false;
-    std::snprintf(label, label_size, " (%04d-%02d-%02d)", y, m, d);
-    return true;
-  }
-  label[0] = '\0';
-  return parse_number(s, year);
 }
 
 const char* source_name(skewmag_geomag_source s) {
@@ -112,47 +101,20 @@ int run_geomag(int argc, char** argv) {
     std::fprintf(stderr, "skewmag geomag: --lat, --lon and --height take numbers\n");
     return 2;
   }
-  if (!parse_date(date_s, &year, date_label, sizeof date_label)) {
+  if (!skewmag::cli::parse_geomag_date(date_s, &year, date_label, sizeof date_label)) {
     std::fprintf(stderr, "skewmag geomag: '%s' is neither a date YYYY-MM-DD nor a decimal year\n", date_s);
     return 2;
   }
 
-  skewmag_geomag_model* model = nullptr;
-  skewmag_geomag_error err;
-  std::memset(&err, 0, sizeof err);
-  err.struct_size = sizeof err;
-  skewmag_status st = skewmag_geomag_model_create(cof, &model, &err);
-  if (st != SKEWMAG_OK) {
-    if (st == SKEWMAG_ERR_PARSE && err.line > 0)
-      std::fprintf(stderr, "skewmag geomag: %s:%u: %s\n", cof ? cof : "WMM.COF", err.line, err.message);
-    else
-      std::fprintf(stderr, "skewmag geomag: %s\n", err.message[0] ? err.message : skewmag_strerror(st));
-    return 1;
-  }
-  skewmag_geomag_model_info info;
-  std::memset(&info, 0, sizeof info);
-  info.struct_size = sizeof info;
-  skewmag_geomag_model_get_info(model, &info);
-
+  skewmag::cli::GeomagQuery q;
+  q.latitude_deg = lat;
+  q.longitude_deg = lon;
+  q.height_km = height;
+  q.decimal_year = year;
+  q.cof = cof;
   skewmag_geomag_field f;
-  std::memset(&f, 0, sizeof f);
-  f.struct_size = sizeof f;
-  st = skewmag_geomag_evaluate(model, lat, lon, height, year, &f);
-  skewmag_geomag_model_destroy(model);
-  if (st == SKEWMAG_ERR_OUT_OF_DOMAIN && !(year >= info.valid_from && year < info.valid_until)) {
-    std::fprintf(stderr, "skewmag geomag: date %.6f is outside %s's validity [%.1f, %.1f)\n", year,
-                 info.name[0] ? info.name : "the model", info.valid_from, info.valid_until);
-    return 1;
-  }
-  if (st == SKEWMAG_ERR_OUT_OF_DOMAIN) {
-    std::fprintf(stderr, "skewmag geomag: height %g km is outside [%g, %g] km above the ellipsoid\n", height,
-                 SKEWMAG_GEOMAG_MIN_HEIGHT_KM, SKEWMAG_GEOMAG_MAX_HEIGHT_KM);
-    return 1;
-  }
-  if (st != SKEWMAG_OK) {
-    std::fprintf(stderr, "skewmag geomag: %s (%s)\n", skewmag_strerror(st), skewmag_status_name(st));
-    return 1;
-  }
+  skewmag_geomag_model_info info;
+  if (!skewmag::cli::evaluate_geomag("geomag", q, &f, &info)) return 1;
 
   const bool gv = (f.flags & SKEWMAG_GEOMAG_GRID_VARIATION) != 0;
   if (json) {

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "command.hpp"
+#include "geomag_query.hpp"
 #include "io/cli_values.hpp"
 #include "io/dataset.hpp"
 #include "io/geometry.hpp"
@@ -23,6 +24,7 @@ void usage(std::FILE* to) {
                "                      [--geometry paper|tetrahedron|GEOMETRY_FILE] [--declination DEG]\n"
                "                      [--calibration CAL] [--no-tilt] [--gyro|--no-gyro]\n"
                "                      [--out FILE] [--summary] [--reference-field UT --inclination DEG]\n"
+               "                      [--lat DEG --lon DEG --date D [--height KM] [--cof FILE]]\n"
                "       skewmag replay --list-methods\n\n"
                "Fuses every row of a dataset (docs/dataset.md; FILE - is stdin) and writes\n"
                "t,heading_deg,magnetic_heading_deg,status[,heading_ref,error_deg],\n"
@@ -40,6 +42,10 @@ void usage(std::FILE* to) {
                "--reference-field/--inclination: the Earth's field here (e.g. from skewmag\n"
                "geomag) for the detector's norm and dip evidence (docs/detection.md); default:\n"
                "the file's '# earth_field:' metadata, else unknown (those evidences off).\n"
+               "--lat/--lon/--date [--height] [--cof]: where and when the log was taken (as\n"
+               "skewmag geomag takes them): the World Magnetic Model gives the declination\n"
+               "and the reference field and inclination (not with --declination or\n"
+               "--reference-field).\n"
                "Rows end with disturbance_score,disturbed,ev_norm,ev_dip,ev_gradient,ev_correlation.\n");
 }
 
@@ -65,7 +71,9 @@ int run_replay(int argc, char** argv) {
   double declination = 0.0;
   double reference_field = -1.0, inclination = 0.0;  // -1: not given
   bool inclination_given = false;
-  bool summary = false, no_tilt = false, gyro = true;
+  bool summary = false, no_tilt = false, gyro = true, declination_given = false;
+  skewmag::cli::GeomagQuery place;
+  bool lat_given = false, lon_given = false, date_given = false, place_option = false;
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
     auto value = [&](const char* opt) -> const char* {
@@ -108,6 +116,33 @@ int run_replay(int argc, char** argv) {
         std::fprintf(stderr, "skewmag replay: --declination wants degrees in [-180, 180], not '%s'\n", v);
         return 2;
       }
+      declination_given = true;
+    } else if (!std::strcmp(a, "--lat") || !std::strcmp(a, "--lon") || !std::strcmp(a, "--height")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      const bool lat = !std::strcmp(a, "--lat"), lon = !std::strcmp(a, "--lon");
+      const double lim = lat ? 90.0 : lon ? 360.0 : 1000.0;
+      double* to = lat ? &place.latitude_deg : lon ? &place.longitude_deg : &place.height_km;
+      if (!io::parse_double(v, lat || lon ? -lim : SKEWMAG_GEOMAG_MIN_HEIGHT_KM, lim, to)) {
+        std::fprintf(stderr, "skewmag replay: %s wants %s in [%g, %g], not '%s'\n", a, lat || lon ? "degrees" : "km",
+                     lat || lon ? -lim : SKEWMAG_GEOMAG_MIN_HEIGHT_KM, lim, v);
+        return 2;
+      }
+      (lat ? lat_given : lon ? lon_given : place_option) = true;
+    } else if (!std::strcmp(a, "--date")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      char label[32];
+      if (!skewmag::cli::parse_geomag_date(v, &place.decimal_year, label, sizeof label)) {
+        std::fprintf(stderr, "skewmag replay: --date wants YYYY-MM-DD or a decimal year, not '%s'\n", v);
+        return 2;
+      }
+      date_given = true;
+    } else if (!std::strcmp(a, "--cof")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      place.cof = v;
+      place_option = true;
     } else if (!std::strcmp(a, "--reference-field")) {
       const char* v = value(a);
       if (!v) return 2;
@@ -198,7 +233,33 @@ int run_replay(int argc, char** argv) {
     std::fprintf(stderr, "skewmag replay: --reference-field and --inclination go together\n");
     return 2;
   }
-  if (reference_field > 0.0) {
+  const bool at_place = lat_given || lon_given || date_given || place_option;
+  if (at_place && !(lat_given && lon_given && date_given)) {
+    std::fprintf(stderr, "skewmag replay: --lat, --lon and --date go together (--height and --cof with them)\n");
+    return 2;
+  }
+  if (at_place && (declination_given || reference_field > 0.0)) {
+    std::fprintf(stderr,
+                 "skewmag replay: --lat/--lon/--date give the declination and the reference field; "
+                 "not with --declination or --reference-field\n");
+    return 2;
+  }
+  if (at_place) {
+    skewmag_geomag_field f;
+    skewmag_geomag_model_info info;
+    if (!skewmag::cli::evaluate_geomag("replay", place, &f, &info)) return 1;
+    // The library's mapping from a model point to the fusion's settings.
+    skewmag_fusion_config c;
+    skewmag_fusion_config_default(&c);
+    if ((st = skewmag_geomag_apply_field(&f, &c)) != SKEWMAG_OK) {
+      std::fprintf(stderr, "skewmag replay: the model's field cannot configure the fusion: %s\n",
+                   skewmag_strerror(st));
+      return 1;
+    }
+    ro.declination_deg = c.declination_deg;
+    ro.reference_field_ut = c.reference_field_ut;
+    ro.reference_inclination_deg = c.reference_inclination_deg;
+  } else if (reference_field > 0.0) {
     ro.reference_field_ut = reference_field;
     ro.reference_inclination_deg = inclination;
   } else {
