@@ -287,6 +287,14 @@ void Fusion::fusion_sigma(const skewmag_sample_set& in, skewmag_output& out) {
     out.heading_sigma_deg = sigma_deg_;
     return;
   }
+  sigma_deg_ = fused_sigma_deg(in, out);
+  last_good_sigma_deg_ = sigma_deg_;
+  last_good_t_ = in.t;
+  out.heading_sigma_deg = sigma_deg_;
+}
+
+// The σ of the engine's heading when valid (what fusion_sigma reports).
+double Fusion::fused_sigma_deg(const skewmag_sample_set& in, const skewmag_output& out) const {
   // The vertical: gravity when given, else the platform's z axis.
   double down[3] = {0.0, 0.0, 1.0};
   if (in.has_accel) {
@@ -303,9 +311,7 @@ void Fusion::fusion_sigma(const skewmag_sample_set& in, skewmag_output& out) {
   int used = 0;
   for (int k = 0; k < settings_.sensors; ++k) used += (out.used_mask >> k) & 1u;
   if (!(bh > 1e-6) || used == 0) {
-    sigma_deg_ = kMaxSigmaDeg;
-    out.heading_sigma_deg = sigma_deg_;
-    return;
+    return kMaxSigmaDeg;
   }
   const double noise = kSensorNoiseUt / std::sqrt(static_cast<double>(used)) / bh;  // rad
   double spread2 = 0.0;  // mean squared angle between a sensor's and the fused horizontal field
@@ -333,11 +339,8 @@ void Fusion::fusion_sigma(const skewmag_sample_set& in, skewmag_output& out) {
     bias = std::fabs(norm - settings_.reference_field_ut) / bh;
   }
   const double rad = std::sqrt(noise * noise + spread2 + bias * bias);
-  sigma_deg_ = std::fmin(rad * (180.0 / 3.14159265358979323846), kMaxSigmaDeg);
-  if (!std::isfinite(sigma_deg_)) sigma_deg_ = kMaxSigmaDeg;
-  last_good_sigma_deg_ = sigma_deg_;
-  last_good_t_ = in.t;
-  out.heading_sigma_deg = sigma_deg_;
+  const double deg = std::fmin(rad * (180.0 / 3.14159265358979323846), kMaxSigmaDeg);
+  return std::isfinite(deg) ? deg : kMaxSigmaDeg;
 }
 #endif  // SKEWMAG_NO_STAGES
 

@@ -62,6 +62,7 @@ class Fusion {
   void write_detection(skewmag_output& out) const;
   void write_dipole(skewmag_output& out) const;
   void fusion_sigma(const skewmag_sample_set& in, skewmag_output& out);
+  double fused_sigma_deg(const skewmag_sample_set& in, const skewmag_output& out) const;
 
   Settings settings_;
   Calibration calibration_[kMaxSensors];
