@@ -38,6 +38,9 @@ struct Bench {
   std::mt19937_64 rng{7};
   std::normal_distribution<double> n{0.0, 1.0};
 
+  // The σ stage 5 states for the fused heading (what Fusion::update passes).
+  double fused_sigma_deg = 1.0;
+
   explicit Bench(double bias, sf::Settings s = sf::Settings{}) : bias_dps(bias) { g.configure(s); }
 
   // One step; `disturbed` sets the detector's flag, `offset_deg` is what a
@@ -62,7 +65,7 @@ struct Bench {
     double z = std::fmod(yaw + offset_deg + 0.5 * n(rng), 360.0);
     if (z < 0) z += 360.0;
     o.magnetic_heading_deg = o.heading_deg = z;
-    g.update(in, o);
+    g.update(in, o, fused_sigma_deg);
     return o;
   }
 };
@@ -135,11 +138,11 @@ TEST(GyroAiding, DipoleHeadingCorrectsWhileDisturbed) {
   o.heading_source = SKEWMAG_HEADING_DIPOLE;
   o.heading_sigma_deg = 1.0;
   o.magnetic_heading_deg = g.heading_deg();
-  g.update(in, o);
+  g.update(in, o, 1.0);
   EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_DIPOLE);
   o.status |= SKEWMAG_OUT_UNOBSERVABLE;
   in.t += kDt;
-  g.update(in, o);
+  g.update(in, o, 1.0);
   EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_GYRO);
 }
 
@@ -179,18 +182,76 @@ TEST(GyroAiding, StepsAsideWhenPitchedSteeply) {
   std::memset(&o, 0, sizeof o);
   o.status = SKEWMAG_OUT_HEADING_VALID;
   o.magnetic_heading_deg = 123.0;
-  b.g.update(in, o);
+  b.g.update(in, o, 1.0);
   EXPECT_FALSE(b.g.running());
   EXPECT_EQ(o.magnetic_heading_deg, 123.0);  // the earlier stages' heading stands
   EXPECT_FALSE(o.status & SKEWMAG_OUT_GYRO_AIDED);
 }
 
-TEST(GyroAiding, NeverStartsFromAFlaggedHeading) {
+TEST(GyroAiding, StartsFromAFlaggedHeadingWithAnHonestSigma) {
+  // A heading the detector flags is still a start (nothing better may come),
+  // with the σ its disturbance may have: kFlaggedGain × the stated σ.
   Bench b(0.0);
+  b.fused_sigma_deg = 4.0;
   const skewmag_output o = b.step(true, 20.0);
-  EXPECT_FALSE(b.g.running());
-  EXPECT_FALSE(o.status & SKEWMAG_OUT_GYRO_AIDED);
-  EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_FUSION);
+  ASSERT_TRUE(b.g.running());
+  EXPECT_TRUE(o.status & SKEWMAG_OUT_GYRO_AIDED);
+  EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_GYRO);  // the magnetometer did not correct it
+  EXPECT_GE(o.heading_sigma_deg, sf::GyroAiding::kFlaggedGain * 4.0);
+}
+
+TEST(GyroAiding, AFlaggedButUnbiasedHeadingKeepsABiasedGyroFromDrifting) {
+  // A 2°/s gyro bias, and a magnetometer heading that is right but flagged
+  // from the first sample to the last (uncalibrated sensors: the detector
+  // never trusts the field). Propagating alone would be 240° off after 120 s;
+  // the heading's own σ bounds the drift and its rate teaches the bias.
+  Bench b(2.0);
+  b.fused_sigma_deg = 1.5;
+  double worst = 0.0;
+  double bias_at_60 = 0.0;
+  for (int i = 0; i < 12000; ++i) {
+    const skewmag_output o = b.step(true, 0.0);
+    ASSERT_TRUE(o.status & SKEWMAG_OUT_GYRO_AIDED);
+    if (i >= 1000) worst = std::fmax(worst, std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)));
+    if (i == 5999) bias_at_60 = b.g.bias_dps();
+  }
+  EXPECT_LT(worst, 3.0);
+  EXPECT_NEAR(bias_at_60, 2.0, 0.25);
+  EXPECT_NEAR(b.g.bias_dps(), 2.0, 0.15);
+}
+
+TEST(GyroAiding, AConstantDisturbanceTeachesTheBiasThroughItsRate) {
+  // A room-fixed disturbance: the flagged heading is 15° off, but steadily,
+  // so its rate is the platform's. The bias is learnt all the same; the
+  // absolute heading is what the field says (nothing else tells it), and
+  // the σ says how far off that may be.
+  Bench b(-1.2);
+  b.fused_sigma_deg = 5.0;
+  skewmag_output o{};
+  for (int i = 0; i < 9000; ++i) o = b.step(true, 15.0);
+  EXPECT_NEAR(b.g.bias_dps(), -1.2, 0.15);
+  EXPECT_LT(std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)), 3.0 * o.heading_sigma_deg);
+}
+
+TEST(GyroAiding, AHeadingThatSaysNothingIsNotAMeasurement) {
+  // A flagged heading whose σ is beyond kMaxFlaggedSigmaDeg / kFlaggedGain
+  // (the correlation heading flipping while a magnet passes): the gyro
+  // carries the heading through it, it does not follow the flip.
+  Bench b(0.3);
+  for (int i = 0; i < 6000; ++i) b.step(false, 0.0);
+  b.fused_sigma_deg = 100.0;
+  double worst = 0.0;
+  for (int i = 0; i < 300; ++i) {
+    const skewmag_output o = b.step(true, 150.0);
+    worst = std::fmax(worst, std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)));
+  }
+  EXPECT_LT(worst, 1.0);
+  // And afterwards the ordinary flagged heading (σ back to 1.5°, 2° off)
+  // does not inherit the flip through d.
+  b.fused_sigma_deg = 1.5;
+  skewmag_output o{};
+  for (int i = 0; i < 1000; ++i) o = b.step(true, 2.0);
+  EXPECT_LT(std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)), 3.0);
 }
 
 // ---- through the C API ------------------------------------------------------

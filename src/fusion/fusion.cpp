@@ -253,8 +253,11 @@ void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) {
   }
 #endif
 
-  // (4) gyroscope aiding: propagates through what (2) and (3) flagged.
-  gyro_.update(in, out);
+  // (4) gyroscope aiding: propagates through what (2) and (3) flagged,
+  // weighing the fused heading by the σ stage (5) gives it (the tracker's
+  // fallback to that heading states a held σ instead).
+  const bool fused_valid = (out.status & SKEWMAG_OUT_HEADING_VALID) && in.has_gyro && settings_.gyro_aiding;
+  gyro_.update(in, out, fused_valid ? fused_sigma_deg(in, out) : 0.0);
   // (5) a heading σ for the methods that give none.
   fusion_sigma(in, out);
 #endif

@@ -1,20 +1,26 @@
 // Stage 4 of Fusion::update: gyroscope aiding. An error-state Kalman filter
-// over the magnetic heading ψ and the bias b of the rate about the vertical
-// (the gyro's z bias when level). The gyro propagates ψ on every sample set
-// that carries one; the heading of the earlier stages corrects it only where
-// they say it can be trusted:
-//   - the configured method's heading (source FUSION) when it is valid and the
-//     detector did not set SKEWMAG_OUT_DISTURBED;
-//   - METHOD_DIPOLE's compensated heading (source DIPOLE) even while
-//     DISTURBED, unless the tracker set SKEWMAG_OUT_UNOBSERVABLE, weighted by
-//     the fused heading's R times the tracker's own heading_sigma_deg² (in
-//     °², when above 1);
-// and never a HELD heading. A correction that disagrees with the prediction
-// by more than kGateDeg plus kGateSigma of the prediction's σ is refused as
-// well (a disturbance the detector missed); only while the detector keeps saying "clean" for
-// kRecoveryS seconds of refusals is the heading re-seeded from the magnetic
-// one (the gyro, not the field, is then the suspect). Fixed size, no
-// allocation, double arithmetic (a few dozen operations per update).
+// over the magnetic heading ψ, the bias b of the rate about the vertical (the
+// gyro's z bias when level) and the disturbance d of the magnetic heading the
+// earlier stages offer, z = ψ + d + v. The gyro propagates ψ on every sample
+// set that carries one; how much z may correct it is what d's model says:
+//   - trusted (the configured method's heading with SKEWMAG_OUT_DISTURBED
+//     clear, or METHOD_DIPOLE's compensated heading without
+//     SKEWMAG_OUT_UNOBSERVABLE, clean for kSettleS): d is held near zero
+//     (kTrustedSigmaDeg), z corrects ψ and b;
+//   - flagged (any other valid heading, never a HELD one): d is a
+//     Gauss-Markov process as large as the heading's own σ says
+//     (kFlaggedGain × heading_sigma_deg, at least kFlaggedFloorDeg),
+//     decorrelating with time (kFlaggedTauS) and with the platform's turn
+//     (kTurnDecorrelationDeg). d absorbs the disturbance; ψ is pulled back to
+//     z only as its propagated σ grows past d's, so the stage never drifts far
+//     from the magnetometers; and while the platform is still, a steady
+//     disturbance leaves z's rate to teach the bias.
+// A trusted correction that disagrees with the prediction by more than
+// kGateDeg plus kGateSigma of its σ is refused (a disturbance the detector
+// missed); only while the detector keeps saying "clean" for kRecoveryS
+// seconds of refusals is the heading re-seeded from the magnetic one (the
+// gyro, not the field, is then the suspect). Fixed size, no allocation,
+// double arithmetic (a few dozen operations per update).
 #pragma once
 
 #include <cstdint>
@@ -45,13 +51,34 @@ class GyroAiding {
   static constexpr double kMaxPitchDeg = 60.0;
   // Upper bound of the reported σ: beyond it a heading says nothing.
   static constexpr double kMaxSigmaDeg = 180.0;
+  // d while trusted: small, and forgotten quickly once the field is clean.
+  static constexpr double kTrustedSigmaDeg = 0.5;
+  static constexpr double kTrustedTauS = 1.0;
+  // d while flagged: the heading's σ is that of its noise, spread and norm;
+  // a disturbance the detector sees is larger than those say.
+  static constexpr double kFlaggedGain = 2.0;
+  static constexpr double kFlaggedFloorDeg = 3.0;
+  // A disturbance changes with time (a source moves, the platform travels)
+  // and, far faster, with the platform's turn (a sensor-fixed offset or a
+  // non-uniform near field, seen from another direction).
+  static constexpr double kFlaggedTauS = 60.0;
+  static constexpr double kTurnDecorrelationDeg = 90.0;
+  // The flagged σ follows a rise at once and a fall over this time.
+  static constexpr double kFlaggedReleaseS = 2.0;
+  // Under METHOD_DIPOLE the filter starts from a flagged heading only after
+  // this long without a trusted one.
+  static constexpr double kTrackerWaitS = 10.0;
+  // Beyond this flagged σ the heading is not a measurement at all.
+  static constexpr double kMaxFlaggedSigmaDeg = 30.0;
 
   void configure(const Settings& s);
   void reset();
 
   // `in` validated by the C API; `o` holds stages 1-3's output and gets the
   // filtered heading when the sample set has a gyro and aiding is on.
-  void update(const skewmag_sample_set& in, skewmag_output& o);
+  // `fused_sigma_deg`: the σ of the configured method's own heading (stage
+  // 5's; 0 = unknown), used when o.heading_source is FUSION.
+  void update(const skewmag_sample_set& in, skewmag_output& o, double fused_sigma_deg);
   // Re-applies what the latest update() wrote (for Fusion::last_output).
   void apply_last(skewmag_output& o) const;
 
@@ -61,6 +88,7 @@ class GyroAiding {
   double bias_dps() const { return bias_dps_; }
   double heading_sigma_deg() const;
   double bias_sigma_dps() const;
+  double disturbance_deg() const { return d_deg_; }
 
   // Rate about the vertical, °/s, from the body rate ω (rad/s, FRD) and the
   // specific force (null: level). The Euler yaw rate ψ̇ = (q sinφ + r cosφ)/cosθ
@@ -72,7 +100,7 @@ class GyroAiding {
   static bool level_enough(const double (&f)[3]);
 
  private:
-  void start(double z_deg, double r_deg2);
+  void start(double z_deg, double r_deg2, double d_var_deg2);
   void write(skewmag_output& o) const;
 
   bool enabled_ = true;
@@ -87,9 +115,15 @@ class GyroAiding {
   double rate_last_dps_ = 0.0;
   double psi_deg_ = 0.0;   // magnetic heading, [0, 360)
   double bias_dps_ = 0.0;
-  double p_[2][2] = {{0, 0}, {0, 0}};
+  double d_deg_ = 0.0;  // disturbance of the magnetic heading, z − ψ
+  double p_[3][3] = {};  // over (ψ, b, d)
+  double flagged_deg_ = kFlaggedFloorDeg;  // σ of d while flagged, smoothed
+  double sd_prev_ = kFlaggedFloorDeg;      // σ of d at the previous update
   double refused_s_ = 0.0;  // refused corrections while the detector said clean
   double clean_s_ = 0.0;    // how long the correction source has been clean and valid
+  bool was_trusted_ = false;  // the previous update's heading was trusted
+  bool ever_trusted_ = false;  // a trusted heading corrected ψ since the start
+  double valid_s_ = 0.0;       // how long the earlier stages' heading has been valid
   double t_seen_ = 0.0;     // time of the previous sample set with a gyro
   bool seen_ = false;
 
