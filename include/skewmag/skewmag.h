@@ -318,6 +318,21 @@ typedef struct skewmag_fusion_config {
    * update rate). Larger: a slower, smoother correction. Default 10 (about
    * 1° correlated over 0.5 s at 100 Hz; docs/gyro.md). */
   double gyro_mag_sigma_deg;
+  /* ---- since 1.2: the gyro evidence of the detector (docs/detection.md),
+   * on the sample sets that carry a rate (has_gyro), whatever gyro_aiding
+   * says. The gyro integrates the heading; a line (offset and gyro bias),
+   * fitted over about 60 s to the magnetometer heading's difference from it
+   * on the sets the other evidence calls clean, predicts that difference; a
+   * disturbance across the magnetic meridian, which changes neither norm nor
+   * dip, shows as the magnetometer heading's departure from the prediction.
+   * Reported in skewmag_output.evidence_gyro. */
+  /* 1 (default): compute the gyro evidence and count it in the score; 0: off. */
+  uint32_t detect_gyro;
+  uint32_t reserved4;          /* must be 0 */
+  /* The departure (smoothed over detect_smoothing samples), degrees, that
+   * counts as 1; (0, 180]. Default 5 (about 1.8 µT across the meridian
+   * where the horizontal field is 21 µT). */
+  double gyro_heading_tolerance_deg;
 } skewmag_fusion_config;
 
 /* Fills the first `size` bytes of *config with the defaults above for n = 3
@@ -429,6 +444,9 @@ typedef enum skewmag_heading_source {
 #define SKEWMAG_EVIDENCE_GRADIENT 2    /* disagreement between sensors at different positions */
 #define SKEWMAG_EVIDENCE_CORRELATION 3 /* the paper's joint correlations */
 #define SKEWMAG_EVIDENCE_COUNT 4
+/* Since 1.2: bit of evidence_mask set when evidence_gyro was computed (the
+ * gyro evidence has its own field: evidence[] cannot grow). */
+#define SKEWMAG_EVIDENCE_MASK_GYRO 0x10u
 
 typedef struct skewmag_output {
   uint32_t struct_size;   /* sizeof(skewmag_output), set by the caller */
@@ -468,6 +486,13 @@ typedef struct skewmag_output {
    * moment, both in the platform frame, in m and A·m². */
   double source_position_m[3];
   double source_moment_am2[3];
+
+  /* ---- since 1.2 ---- */
+  /* The gyro evidence (skewmag_fusion_config.detect_gyro), scaled so that 1
+   * is gyro_heading_tolerance_deg; 0 unless evidence_mask has
+   * SKEWMAG_EVIDENCE_MASK_GYRO (no gyro in the set, no clean reference yet,
+   * steeply tilted...). Counted in disturbance_score like evidence[]. */
+  double evidence_gyro;
 } skewmag_output;
 
 /* ------------------------------------------------------------------------ */
