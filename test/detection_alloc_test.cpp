@@ -1,5 +1,5 @@
 // The detector adds no heap use to an update: a fusion with every evidence
-// on (positions, reference field, accelerometer) updates under the malloc
+// on (positions, reference field, accelerometer, gyro) updates under the malloc
 // counter with zero calls, in a clean and in a disturbed stretch.
 #include <gtest/gtest.h>
 
@@ -32,6 +32,13 @@ TEST(DetectionAlloc, UpdatesWithEveryEvidenceNeverAllocate) {
   }
   c.reference_field_ut = 48.6;
   c.reference_inclination_deg = 64.4;
+  // Sensors aligned with the platform, so the clean stretch is clean and
+  // the gyro evidence finds sets to learn its reference on; the noise-free
+  // field's flat z axis drives ρ to 0, so the correlation evidence is kept
+  // at or below 1.
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 9; ++i) c.mounting[k][i] = i % 4 == 0 ? 1.0 : 0.0;
+  c.correlation_tolerance = 1.0;
   std::vector<skewmag_sample_set> sets(2000);
   for (std::size_t i = 0; i < sets.size(); ++i) {
     skewmag_sample_set& s = sets[i];
@@ -48,6 +55,8 @@ TEST(DetectionAlloc, UpdatesWithEveryEvidenceNeverAllocate) {
     }
     s.has_accel = 1;
     s.accel[2] = -9.81;
+    s.has_gyro = 1;  // the gyro evidence and its attitude filter too
+    s.gyro_rad_s[2] = 0.5;
   }
   std::vector<skewmag_output> outs(sets.size());
   for (auto& o : outs) {
@@ -66,6 +75,7 @@ TEST(DetectionAlloc, UpdatesWithEveryEvidenceNeverAllocate) {
   EXPECT_EQ(calls, 0);
   EXPECT_TRUE(outs[1999].status & SKEWMAG_OUT_DISTURBED) << "the disturbed stretch was detected";
   EXPECT_EQ(outs[1999].evidence_mask & 0x7u, 0x7u);
+  EXPECT_TRUE(outs[999].evidence_mask & SKEWMAG_EVIDENCE_MASK_GYRO) << "the gyro evidence ran";
   skewmag_fusion_destroy(f);
 }
 

@@ -73,7 +73,7 @@ class Bench {
   ~Bench() { skewmag_fusion_destroy(f_); }
 
   // One update with per-sensor platform-frame fields b[k] plus 0.3 µT noise.
-  skewmag_output step(const Vec (&b)[3], const double* accel = nullptr) {
+  skewmag_output step(const Vec (&b)[3], const double* accel = nullptr, const double* gyro = nullptr) {
     skewmag_sample_set s{};
     s.struct_size = sizeof s;
     s.sensor_count = 3;
@@ -90,14 +90,18 @@ class Bench {
       s.has_accel = 1;
       std::memcpy(s.accel, accel, sizeof s.accel);
     }
+    if (gyro) {
+      s.has_gyro = 1;
+      std::memcpy(s.gyro_rad_s, gyro, sizeof s.gyro_rad_s);
+    }
     skewmag_output o{};
     o.struct_size = sizeof o;
     EXPECT_EQ(skewmag_fusion_update(f_, &s, &o), SKEWMAG_OK);
     return o;
   }
-  skewmag_output step_uniform(Vec b, const double* accel = nullptr) {
+  skewmag_output step_uniform(Vec b, const double* accel = nullptr, const double* gyro = nullptr) {
     const Vec all[3] = {b, b, b};
-    return step(all, accel);
+    return step(all, accel, gyro);
   }
   skewmag_fusion* handle() { return f_; }
 
@@ -265,6 +269,9 @@ TEST(Detection, DefaultsAndBadSettingsRefused) {
   EXPECT_EQ(c.correlation_tolerance, 0.9);
   EXPECT_EQ(c.detect_smoothing, 5u);
   EXPECT_EQ(c.reserved2, 0u);
+  EXPECT_EQ(c.detect_gyro, 1u);
+  EXPECT_EQ(c.gyro_heading_tolerance_deg, 5.0);
+  EXPECT_EQ(c.reserved4, 0u);
   EXPECT_EQ(skewmag_fusion_config_check(&c), SKEWMAG_OK);
 
   struct Case {
@@ -282,6 +289,11 @@ TEST(Detection, DefaultsAndBadSettingsRefused) {
       {[](skewmag_fusion_config& x) { x.reserved2 = 1; }, SKEWMAG_ERR_INVALID_ARGUMENT},
       {[](skewmag_fusion_config& x) { x.detect_threshold = 0.0; }, SKEWMAG_ERR_OUT_OF_RANGE},
       {[](skewmag_fusion_config& x) { x.detection = 2; }, SKEWMAG_ERR_INVALID_ARGUMENT},
+      {[](skewmag_fusion_config& x) { x.detect_gyro = 2; }, SKEWMAG_ERR_INVALID_ARGUMENT},
+      {[](skewmag_fusion_config& x) { x.reserved4 = 1; }, SKEWMAG_ERR_INVALID_ARGUMENT},
+      {[](skewmag_fusion_config& x) { x.gyro_heading_tolerance_deg = 0.0; }, SKEWMAG_ERR_OUT_OF_RANGE},
+      {[](skewmag_fusion_config& x) { x.gyro_heading_tolerance_deg = 180.5; }, SKEWMAG_ERR_OUT_OF_RANGE},
+      {[](skewmag_fusion_config& x) { x.gyro_heading_tolerance_deg = NAN; }, SKEWMAG_ERR_NOT_FINITE},
   };
   for (const Case& k : cases) {
     skewmag_fusion_config x = c;
@@ -308,6 +320,100 @@ TEST(Detection, OlderConfigSizeGetsDetectorDefaults) {
   EXPECT_EQ(got.norm_tolerance_ut, 1.0);
   EXPECT_EQ(got.detect_smoothing, 5u);
   skewmag_fusion_destroy(f);
+}
+
+TEST(Detection, Config11SizeGetsGyroEvidenceDefaults) {
+  // A 1.1 caller's config ends at gyro_mag_sigma_deg: the gyro evidence
+  // fields beyond it are never read and take their defaults.
+  skewmag_fusion_config c;
+  skewmag_fusion_config_default(&c);
+  c.gyro_heading_tolerance_deg = -1.0;  // beyond the declared size
+  c.reserved4 = 7;
+  c.struct_size = static_cast<uint32_t>(offsetof(skewmag_fusion_config, detect_gyro));
+  skewmag_fusion* f = nullptr;
+  ASSERT_EQ(skewmag_fusion_create(&c, &f), SKEWMAG_OK);
+  skewmag_fusion_config got;
+  got.struct_size = sizeof got;
+  ASSERT_EQ(skewmag_fusion_get_config(f, &got), SKEWMAG_OK);
+  EXPECT_EQ(got.detect_gyro, 1u);
+  EXPECT_EQ(got.gyro_heading_tolerance_deg, 5.0);
+  skewmag_fusion_destroy(f);
+}
+
+// A turntable at 30 °/s with a gyro; the Earth's field turns in the platform
+// frame. From 20 s a far (uniform) 3 µT source east of the sensors rotates
+// the horizontal field by about 8° without changing norm or dip (by 0.1 µT
+// and 0.2°): only the gyro can tell. A lasting offset like this one is
+// flagged at its onset and learnt by the line within a few seconds (the
+// line learns on what the other evidence calls clean; docs/detection.md).
+struct GyroRun {
+  double worst_clean_gyro = 0.0;   // largest evidence_gyro in the clean stretch once computed
+  bool gyro_computed_clean = false;
+  // SKEWMAG_OUT_DISTURBED share from 0.3 s to 1.5 s after the onset (the
+  // line then learns a lasting offset: the detector sees its onset).
+  double disturbed_flag_rate = 0.0;
+  double disturbed_norm_dip = 0.0;   // largest norm/dip evidence in the disturbed stretch
+};
+GyroRun turntable_cross_meridian(bool with_gyro, bool detect_gyro, double gyro_bias_dps = 0.0) {
+  Bench b;
+  b.config().detect_gyro = detect_gyro ? 1u : 0u;
+  b.create();
+  GyroRun r;
+  const double rate_dps = 30.0, dt = 0.01;
+  const double gyro[3] = {0.0, 0.0, (rate_dps + gyro_bias_dps) * kDeg};
+  const double acc[3] = {0.0, 0.0, -9.80665};
+  int flagged = 0, late = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const double yaw = 20.0 + rate_dps * dt * i;
+    Vec f = earth_platform(yaw);
+    const bool disturbed = i >= 2000;
+    if (disturbed) f = f + 3.0 * Vec{std::sin(yaw * kDeg), std::cos(yaw * kDeg), 0.0};  // NED east
+    const skewmag_output o = b.step_uniform(f, acc, with_gyro ? gyro : nullptr);
+    EXPECT_TRUE(all_finite(o) && std::isfinite(o.evidence_gyro));
+    const bool computed = (o.evidence_mask & SKEWMAG_EVIDENCE_MASK_GYRO) != 0;
+    if (!computed) {
+      EXPECT_EQ(o.evidence_gyro, 0.0);
+    }
+    if (!disturbed && computed) {
+      r.gyro_computed_clean = true;
+      r.worst_clean_gyro = std::fmax(r.worst_clean_gyro, o.evidence_gyro);
+    }
+    if (disturbed) {
+      r.disturbed_norm_dip = std::fmax(r.disturbed_norm_dip, std::fmax(o.evidence[SKEWMAG_EVIDENCE_NORM],
+                                                                       o.evidence[SKEWMAG_EVIDENCE_DIP]));
+      if (i >= 2030 && i < 2150) {
+        ++late;
+        flagged += (o.status & SKEWMAG_OUT_DISTURBED) != 0;
+      }
+    }
+  }
+  r.disturbed_flag_rate = static_cast<double>(flagged) / late;
+  return r;
+}
+
+TEST(Detection, GyroSeesTheCrossMeridianDisturbanceNormAndDipMiss) {
+  const GyroRun with = turntable_cross_meridian(true, true);
+  EXPECT_TRUE(with.gyro_computed_clean);
+  EXPECT_LT(with.worst_clean_gyro, 0.5);
+  EXPECT_LT(with.disturbed_norm_dip, 0.5) << "norm and dip barely move";
+  EXPECT_GT(with.disturbed_flag_rate, 0.99);
+
+  const GyroRun without = turntable_cross_meridian(false, true);
+  EXPECT_FALSE(without.gyro_computed_clean);
+  EXPECT_LT(without.disturbed_flag_rate, 0.01) << "without a gyro the magnetometers cannot tell";
+
+  const GyroRun off = turntable_cross_meridian(true, false);
+  EXPECT_FALSE(off.gyro_computed_clean);
+  EXPECT_LT(off.disturbed_flag_rate, 0.01);
+}
+
+TEST(Detection, GyroBiasIsLearntNotFlagged) {
+  // 0.5 °/s of bias is 10° of heading in the 20 s clean stretch: the line
+  // through ψ_mag − ψ_gyro takes it, and the disturbance is still seen.
+  const GyroRun r = turntable_cross_meridian(true, true, 0.5);
+  EXPECT_TRUE(r.gyro_computed_clean);
+  EXPECT_LT(r.worst_clean_gyro, 0.5);
+  EXPECT_GT(r.disturbed_flag_rate, 0.99);
 }
 
 }  // namespace

@@ -98,6 +98,10 @@ skewmag_status read_config(const skewmag_fusion_config* config, sf::Settings* ou
   if (c.correlation_tolerance > 1.0) return SKEWMAG_ERR_OUT_OF_RANGE;
   if (c.detect_smoothing < 1 || c.detect_smoothing > 1000) return SKEWMAG_ERR_OUT_OF_RANGE;
   if (c.reserved2 != 0) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (c.detect_gyro > 1 || c.reserved4 != 0) return SKEWMAG_ERR_INVALID_ARGUMENT;
+  if (!std::isfinite(c.gyro_heading_tolerance_deg)) return SKEWMAG_ERR_NOT_FINITE;
+  if (!(c.gyro_heading_tolerance_deg > 0.0 && c.gyro_heading_tolerance_deg <= 180.0))
+    return SKEWMAG_ERR_OUT_OF_RANGE;
   if (c.gyro_aiding > 1 || c.reserved3 != 0) return SKEWMAG_ERR_INVALID_ARGUMENT;
   const double gyro[] = {c.gyro_noise_dps_rthz, c.gyro_bias_walk_dps_rts, c.gyro_bias_sigma_dps,
                          c.gyro_mag_sigma_deg};
@@ -142,6 +146,8 @@ skewmag_status read_config(const skewmag_fusion_config* config, sf::Settings* ou
     s.gradient_tolerance_ut = c.gradient_tolerance_ut;
     s.correlation_tolerance = c.correlation_tolerance;
     s.detect_smoothing = static_cast<int>(c.detect_smoothing);
+    s.detect_gyro = c.detect_gyro != 0;
+    s.gyro_heading_tolerance_deg = c.gyro_heading_tolerance_deg;
     s.gyro_aiding = c.gyro_aiding != 0;
     s.gyro_noise_dps_rthz = c.gyro_noise_dps_rthz;
     s.gyro_bias_walk_dps_rts = c.gyro_bias_walk_dps_rts;
@@ -183,6 +189,8 @@ void write_config(const sf::Settings& s, skewmag_fusion_config* c) {
   c->gradient_tolerance_ut = s.gradient_tolerance_ut;
   c->correlation_tolerance = s.correlation_tolerance;
   c->detect_smoothing = static_cast<std::uint32_t>(s.detect_smoothing);
+  c->detect_gyro = s.detect_gyro ? 1u : 0u;
+  c->gyro_heading_tolerance_deg = s.gyro_heading_tolerance_deg;
   c->gyro_aiding = s.gyro_aiding ? 1u : 0u;
   c->gyro_noise_dps_rthz = s.gyro_noise_dps_rthz;
   c->gyro_bias_walk_dps_rts = s.gyro_bias_walk_dps_rts;
@@ -385,6 +393,8 @@ void config_defaults(skewmag_fusion_config* config) {
   config->gyro_bias_walk_dps_rts = 0.002;
   config->gyro_bias_sigma_dps = 1.0;
   config->gyro_mag_sigma_deg = 10.0;
+  config->detect_gyro = 1;
+  config->gyro_heading_tolerance_deg = 5.0;
 }
 }  // namespace
 

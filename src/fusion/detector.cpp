@@ -18,6 +18,35 @@ constexpr double kRadToDeg = 57.295779513082320876798;
 // after the platform stops instead of when the long average forgets.
 constexpr double kMotionMinStd = 0.03;
 
+// The gyro evidence (docs/detection.md). The line through e = ψ_mag − ψ_gyro
+// forgets with this time constant: long against a disturbance (a magnet
+// carried past, a corridor's rebar), short against the gyro's bias walk.
+// 30..120 s measured alike on the corridor.
+constexpr double kGyroFitTimeS = 60.0;
+// The line predicts once its clean sets span time: a weighted variance of
+// their times of 2 s² is about 5 s of them.
+constexpr double kGyroFitMinVarS2 = 2.0;
+// With no clean set for this long the prediction is the gyro's alone, whose
+// bias walk has made it worthless: start again.
+constexpr double kGyroFitMaxGapS = 120.0;
+// A gap or a step back in time breaks the integration.
+constexpr double kGyroMaxStepS = 1.0;
+// The vertical's attitude filter: the accelerometer's time constant. A tilt
+// error ε turns the magnetometer heading by about tan(I)·ε, so the raw
+// accelerometer (noise, a robot's turns) is not good enough; 5, 10 and 20 s
+// measured on the corridor, 10 best (docs/detection.md).
+constexpr double kDownTimeS = 10.0;
+// ψ̇ = ω·down only while the platform is not steeply tilted (cos 60°).
+constexpr double kMinDownZ = 0.5;
+// Below this horizontal field (µT) the magnetometer heading means nothing.
+constexpr double kMinHorizontalUt = 1.0;
+
+double wrap180(double a) {
+  a = std::fmod(a + 180.0, 360.0);
+  if (a < 0.0) a += 360.0;
+  return a - 180.0;
+}
+
 double ema(double prev, double x, double alpha) { return prev + alpha * (x - prev); }
 double finite_or_zero(double v) { return std::isfinite(v) ? v : 0.0; }
 }  // namespace
@@ -39,6 +68,8 @@ void Detector::init(const Settings& s) {
   alpha_corr_ = 1.0 / static_cast<double>(s.window);
   alpha_recent_ = s.window >= 4 ? 4.0 / static_cast<double>(s.window) : 1.0;
   motion_min_var_ = kMotionMinStd * kMotionMinStd;
+  detect_gyro_ = s.detect_gyro;
+  inv_gyro_tol_ = 1.0 / s.gyro_heading_tolerance_deg;
   reset();
 }
 
@@ -51,6 +82,156 @@ void Detector::reset() {
   }
   dir_primed_ = false;
   for (int a = 0; a < 3; ++a) dir_mean_[a] = dir_var_[a] = dir_recent_mean_[a] = dir_recent_var_[a] = 0.0;
+  gyro_restart();
+}
+
+void Detector::gyro_restart() {
+  gyro_primed_ = false;
+  gyro_t_ = gyro_rate_dps_ = gyro_psi_deg_ = 0.0;
+  down_[0] = down_[1] = 0.0;
+  down_[2] = 1.0;
+  tilt_bias_[0] = tilt_bias_[1] = tilt_bias_[2] = 0.0;
+  fit_s0_ = fit_s1_ = fit_s2_ = fit_se_ = fit_ste_ = 0.0;
+  last_clean_t_ = 0.0;
+  departure_deg_ = 0.0;
+  departure_primed_ = false;
+}
+
+// A disturbance across the magnetic meridian rotates the field about the
+// vertical: norm and dip stay, the magnetometer heading turns and the gyro
+// does not. Its departure from the gyro-propagated heading is the evidence;
+// the offset between the two (the gyro's start and bias) is learnt on the
+// sets the other evidence calls clean, so a sustained disturbance does not
+// teach the reference itself.
+void Detector::gyro_evidence(const DetectorInput& in, const double mean[3], bool clean, DetectorResult& out) {
+  double d_now[3] = {0.0, 0.0, 1.0};
+  if (in.accel) {
+    const double an =
+        std::sqrt(in.accel[0] * in.accel[0] + in.accel[1] * in.accel[1] + in.accel[2] * in.accel[2]);
+    if (!(an > 0.0) || !std::isfinite(an)) return;
+    for (int i = 0; i < 3; ++i) d_now[i] = -in.accel[i] / an;
+  }
+  const double dt = in.t - gyro_t_;
+  if (!gyro_primed_ || !(dt > 0.0) || dt > kGyroMaxStepS) {
+    gyro_restart();
+    gyro_primed_ = true;
+    gyro_t_ = in.t;
+    last_clean_t_ = in.t;
+    for (int i = 0; i < 3; ++i) down_[i] = d_now[i];
+    gyro_rate_dps_ = (in.gyro[0] * down_[0] + in.gyro[1] * down_[1] + in.gyro[2] * down_[2]) * kRadToDeg;
+    return;
+  }
+  gyro_t_ = in.t;
+  // The vertical from a small attitude filter (Mahony's complementary filter
+  // on one vector): the gyro turns it (a fixed direction seen from the body
+  // moves as ḋ = −ω × d), the accelerometer pulls it back through a
+  // proportional rate (time constant kDownTimeS) and an integral one that
+  // learns the gyro's bias about the horizontal axes; a sustained linear
+  // acceleration (a robot's turn) then tilts it far less than it tilts the
+  // accelerometer.
+  const double kp = 1.0 / kDownTimeS, ki = 0.25 * kp * kp;
+  const double err[3] = {down_[1] * d_now[2] - down_[2] * d_now[1], down_[2] * d_now[0] - down_[0] * d_now[2],
+                         down_[0] * d_now[1] - down_[1] * d_now[0]};  // d × a: rotates d towards a
+  double w[3];
+  for (int i = 0; i < 3; ++i) {
+    tilt_bias_[i] += ki * err[i] * dt;
+    w[i] = in.gyro[i] - tilt_bias_[i] - kp * err[i];
+  }
+  const double wxd[3] = {w[1] * down_[2] - w[2] * down_[1], w[2] * down_[0] - w[0] * down_[2],
+                         w[0] * down_[1] - w[1] * down_[0]};
+  double dn = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    down_[i] -= wxd[i] * dt;
+    dn += down_[i] * down_[i];
+  }
+  dn = std::sqrt(dn);
+  if (!(dn > 0.0)) {
+    gyro_primed_ = false;
+    return;
+  }
+  for (double& v : down_) v /= dn;
+  if (down_[2] < kMinDownZ) {  // restarts once level again
+    gyro_primed_ = false;
+    return;
+  }
+  // ψ̇ = ω·down (the rate about the vertical), trapezoidal.
+  const double rate = (in.gyro[0] * down_[0] + in.gyro[1] * down_[1] + in.gyro[2] * down_[2]) * kRadToDeg;
+  gyro_psi_deg_ = wrap180(gyro_psi_deg_ + 0.5 * (gyro_rate_dps_ + rate) * dt);
+  gyro_rate_dps_ = rate;
+
+  // Move the line's time origin to now and forget.
+  fit_s2_ += dt * (dt * fit_s0_ - 2.0 * fit_s1_);
+  fit_s1_ -= dt * fit_s0_;
+  fit_ste_ -= dt * fit_se_;
+  const double lambda = std::exp(-dt / kGyroFitTimeS);
+  fit_s0_ *= lambda;
+  fit_s1_ *= lambda;
+  fit_s2_ *= lambda;
+  fit_se_ *= lambda;
+  fit_ste_ *= lambda;
+  if (in.t - last_clean_t_ > kGyroFitMaxGapS) {
+    fit_s0_ = fit_s1_ = fit_s2_ = fit_se_ = fit_ste_ = 0.0;
+    last_clean_t_ = in.t;
+  }
+
+  // The magnetometer heading of the mean field, tilt-compensated with the
+  // smoothed vertical: forward = x − (x·d)d, right = d × forward (FRD).
+  const double fwd[3] = {1.0 - down_[0] * down_[0], -down_[0] * down_[1], -down_[0] * down_[2]};
+  const double right[3] = {down_[1] * fwd[2] - down_[2] * fwd[1], down_[2] * fwd[0] - down_[0] * fwd[2],
+                           down_[0] * fwd[1] - down_[1] * fwd[0]};
+  const double bf = mean[0] * fwd[0] + mean[1] * fwd[1] + mean[2] * fwd[2];
+  const double br = mean[0] * right[0] + mean[1] * right[1] + mean[2] * right[2];
+  const double fn = std::sqrt(fwd[0] * fwd[0] + fwd[1] * fwd[1] + fwd[2] * fwd[2]);
+  if (!(fn > 0.0) || !(std::sqrt(bf * bf + br * br) / fn >= kMinHorizontalUt)) return;
+  const double e = wrap180(std::atan2(-br, bf) * kRadToDeg - gyro_psi_deg_);
+
+  // The line's value now (τ = 0): intercept a of e = a + b·τ.
+  double predicted = e;
+  bool ready = false;
+  if (fit_s0_ > 0.0) {
+    const double mt = fit_s1_ / fit_s0_;
+    const double var_t = fit_s2_ / fit_s0_ - mt * mt;
+    if (var_t >= kGyroFitMinVarS2) {
+      predicted = (fit_s2_ * fit_se_ - fit_s1_ * fit_ste_) / (fit_s0_ * fit_s0_ * var_t);
+      ready = std::isfinite(predicted);
+    } else {
+      predicted = fit_se_ / fit_s0_;
+    }
+  }
+  if (!std::isfinite(predicted)) {
+    gyro_primed_ = false;
+    return;
+  }
+  const double departure = wrap180(e - predicted);
+  if (ready) {
+    departure_deg_ = departure_primed_ ? ema(departure_deg_, departure, alpha_) : departure;
+    departure_primed_ = true;
+    const double ev = std::fabs(departure_deg_) * inv_gyro_tol_;
+    if (std::isfinite(ev)) {
+      out.evidence_gyro = ev;
+      out.evidence_mask |= SKEWMAG_EVIDENCE_MASK_GYRO;
+    }
+  } else {
+    departure_primed_ = false;
+  }
+  if (clean) {
+    // At τ = 0 only the zeroth sums change; e is unwrapped against the line.
+    // Only the sets the other evidence calls clean teach the line (weights
+    // 1 − score or (1 − score)^k, tried, only move along the same TP/FP
+    // curve). Not its own flag: in a corridor, which never is clean, a line
+    // that refused what it flags locked onto a wrong reference (FP 37 %).
+    // The price: a lasting cross-meridian offset is flagged at its onset
+    // and then learnt within seconds (docs/detection.md).
+    fit_s0_ += 1.0;
+    fit_se_ += predicted + departure;
+    last_clean_t_ = in.t;
+  }
+  // Keep the line's values near [−180, 180): shift every stored e by 360°.
+  if (std::fabs(predicted) > 180.0 && fit_s0_ > 0.0) {
+    const double shift = 360.0 * std::round(predicted / 360.0);
+    fit_se_ -= shift * fit_s0_;
+    fit_ste_ -= shift * fit_s1_;
+  }
 }
 
 void Detector::update(const DetectorInput& in, DetectorResult& out) {
@@ -183,6 +364,12 @@ void Detector::update(const DetectorInput& in, DetectorResult& out) {
   if (out.evidence[SKEWMAG_EVIDENCE_GRADIENT] > score) score = out.evidence[SKEWMAG_EVIDENCE_GRADIENT];
   if (out.evidence[SKEWMAG_EVIDENCE_CORRELATION] > score) score = out.evidence[SKEWMAG_EVIDENCE_CORRELATION];
   if (!std::isfinite(score)) score = 0.0;
+  // The gyro evidence is one more witness; it learns its reference on the
+  // sets the others call clean.
+  if (detect_gyro_ && in.gyro && n > 0) {
+    gyro_evidence(in, mean, !(score > threshold_), out);
+    if (out.evidence_gyro > score) score = out.evidence_gyro;
+  }
   out.score = score;
   out.disturbed = score > threshold_;
 }

@@ -5,8 +5,9 @@
 //   dip          | asin(b̄·down/|b̄|) − I |        down from the accelerometer or level
 //   gradient     rms_k |b_k − b̄| (smoothed)      a uniform field's residual
 //   correlation  1 − min ρ_k over moving axes    the paper's joint correlation (Eq. 14)
+//   gyro         | ψ_mag − ψ_gyro − fit |          heading departure from the gyro's
 // each divided by its tolerance (1 = at tolerance), and the score,
-// max(√(norm² + dip²), gradient, correlation). Fixed size, allocation-free, never NaN (docs/detection.md).
+// max(√(norm² + dip²), gradient, correlation, gyro). Fixed size, allocation-free, never NaN (docs/detection.md).
 #pragma once
 
 #include <cstdint>
@@ -24,11 +25,14 @@ struct DetectorInput {
   std::uint32_t used_mask = 0;              // sensors the engine weighted
   std::uint32_t engine_status = 0;          // the engine's SKEWMAG_OUT_* bits
   const double* direction = nullptr;        // the engine's fused unit direction
+  double t = 0.0;                           // the sample set's time, s
+  const double* gyro = nullptr;             // angular rate rad/s, platform; null: none
 };
 
 struct DetectorResult {
   double score = 0.0;
   double evidence[4] = {0, 0, 0, 0};  // SKEWMAG_EVIDENCE_* order
+  double evidence_gyro = 0.0;          // SKEWMAG_EVIDENCE_MASK_GYRO in evidence_mask
   std::uint32_t evidence_mask = 0;
   bool disturbed = false;
 };
@@ -40,6 +44,10 @@ class Detector {
   void update(const DetectorInput& in, DetectorResult& out);
 
  private:
+  // The gyro evidence; `clean`: the other evidence's score is within threshold.
+  void gyro_evidence(const DetectorInput& in, const double mean[3], bool clean, DetectorResult& out);
+  void gyro_restart();
+
   bool enabled_ = false;
   bool has_reference_ = false;
   bool positions_known_ = false;
@@ -67,6 +75,23 @@ class Detector {
   double dir_var_[3] = {0, 0, 0};
   double dir_recent_mean_[3] = {0, 0, 0};
   double dir_recent_var_[3] = {0, 0, 0};
+
+  // The gyro evidence: ψ_gyro integrates the rate about the vertical; e =
+  // ψ_mag − ψ_gyro is, in a clean field, a constant plus the gyro bias times
+  // t. An exponentially weighted least-squares line through e on the clean
+  // sets (sums over w, w·τ, w·τ², w·e, w·τ·e with τ = t − now) predicts e now.
+  bool detect_gyro_ = false;
+  double inv_gyro_tol_ = 0.0;
+  bool gyro_primed_ = false;
+  double gyro_t_ = 0.0;             // time of the last set with a rate
+  double gyro_rate_dps_ = 0.0;      // its rate about the vertical
+  double gyro_psi_deg_ = 0.0;       // integrated, wrapped to [−180, 180)
+  double down_[3] = {0, 0, 1};      // gravity direction, platform (attitude filter)
+  double tilt_bias_[3] = {0, 0, 0}; // its estimate of the gyro bias, rad/s
+  double fit_s0_ = 0.0, fit_s1_ = 0.0, fit_s2_ = 0.0, fit_se_ = 0.0, fit_ste_ = 0.0;
+  double last_clean_t_ = 0.0;
+  double departure_deg_ = 0.0;      // smoothed e − prediction
+  bool departure_primed_ = false;
 };
 
 }  // namespace skewmag::fusion

@@ -33,6 +33,8 @@ struct Settings {
   double gradient_tolerance_ut = 0.7;
   double correlation_tolerance = 0.9;
   int detect_smoothing = 5;
+  bool detect_gyro = true;
+  double gyro_heading_tolerance_deg = 5.0;
   // Gyroscope aiding (stage 4, fusion/gyro_aiding.hpp; skewmag.h documents each).
   bool gyro_aiding = true;
   double gyro_noise_dps_rthz = 0.01;
