@@ -145,6 +145,69 @@ TEST(DipoleTracker, LocatesRoomFixedDipoleOnTurntable) {
   EXPECT_LT(mom_err_max, 0.3);   // and 30 % of the moment
 }
 
+// The ferromagnetic case: soft steel magnetised by the Earth's field, so its
+// moment is along B_e (0.23 A·m², 15 cm west, 2 cm below). The induced kind
+// (one scalar moment) must be the one believed, and locate it.
+TEST(DipoleTracker, LocatesInducedDipoleAlongTheEarthsField) {
+  const sf::Settings s = settings3();
+  sf::DipoleTracker tr;
+  tr.configure(s);
+  Scene sc;
+  sc.src_world = DVec3(0.0, -0.15, 0.02);
+  const DVec3 e_dir(std::cos(kI * kDeg), 0.0, std::sin(kI * kDeg));
+  sc.moment_world = 0.23 * e_dir;
+  Noise n;
+  double se = 0.0, pos_err_max = 0.0, dir_err_max = 0.0;
+  int count = 0, tracked = 0, induced = 0;
+  for (int i = 0; i < 3000; ++i) {  // 30 s at 100 Hz
+    const double t = i * 0.01;
+    const double psi = (20.0 + 30.0 * t) * kDeg;
+    sf::DipoleResult r;
+    tr.update(sample(s, sc, t, psi, n), r);
+    ASSERT_TRUE(std::isfinite(r.magnetic_heading_deg) && std::isfinite(r.heading_sigma_deg));
+    if (t < 20.0) continue;
+    const double e = wrap180(r.magnetic_heading_deg - psi / kDeg);
+    se += e * e;
+    ++count;
+    if (r.induced) ++induced;
+    if (r.tracked) {
+      ++tracked;
+      const DVec3 truth_p = rz(psi).transpose() * sc.src_world;
+      const DVec3 est_p(r.source_position_m[0], r.source_position_m[1], r.source_position_m[2]);
+      const DVec3 est_m(r.source_moment_am2[0], r.source_moment_am2[1], r.source_moment_am2[2]);
+      pos_err_max = std::fmax(pos_err_max, (est_p - truth_p).norm());
+      const double c = est_m.normalized().dot(rz(psi).transpose() * e_dir);
+      dir_err_max = std::fmax(dir_err_max, std::acos(std::fmin(1.0, std::fabs(c))) / kDeg);
+    }
+  }
+  EXPECT_LT(std::sqrt(se / count), 1.5);
+  EXPECT_GT(tracked, count * 9 / 10);
+  EXPECT_GT(induced, count * 9 / 10);
+  EXPECT_LT(pos_err_max, 0.03);  // stated tolerance: 3 cm at 15 cm
+  EXPECT_LT(dir_err_max, 1.0);   // the moment stays along B_e
+}
+
+// One noise-free sample: the induced grid finds the heading and the
+// position (within one grid cell) where the free-moment grid has three
+// more unknowns to trade.
+TEST(DipoleTracker, InducedGridSearchFromOneSample) {
+  const sf::Settings s = settings3();
+  sf::DipoleTracker tr;
+  tr.configure(s);
+  Scene sc;
+  sc.src_world = DVec3(0.0, -0.15, 0.02);
+  sc.moment_world = 0.23 * DVec3(std::cos(kI * kDeg), 0.0, std::sin(kI * kDeg));
+  sc.noise_ut = 0.0;
+  for (DVec3& o : sc.offset) o.setZero();
+  Noise n;
+  const double psi = 50.0 * kDeg;
+  sf::DipoleTracker::Candidate c[3];
+  ASSERT_GE(tr.grid_search(sample(s, sc, 0.0, psi, n), c, 3, 0.0, 0.0, true), 1);
+  EXPECT_TRUE(c[0].induced);
+  EXPECT_LT(std::fabs(wrap180(c[0].heading_rad / kDeg - 50.0)), 5.0);  // the grid cell nearest is 2 cm off
+  EXPECT_LT((c[0].position_p - rz(psi).transpose() * sc.src_world).norm(), 0.05);
+}
+
 // From one viewpoint a wrong (position, heading) pair fits as well as the
 // right one (the bench's startup locks, 57 deg off at t = 1 s): a dipole
 // hypothesis is believed only once the platform has turned 90 deg since it

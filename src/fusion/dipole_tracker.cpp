@@ -22,6 +22,10 @@ constexpr double kPosNoiseFixed = 0.003; // m/√s: a source fixed in the room
 constexpr double kPosNoiseMoving = 0.3;  // m/√s: a magnet carried past
 constexpr double kMomentNoiseFixed = 0.01;   // A·m²/√s
 constexpr double kMomentNoiseMoving = 0.05;  // A·m²/√s
+// An induced source (steel slid in at walking pace): its position wanders
+// between the two permanent kinds; its moment only along B̂_e.
+constexpr double kPosNoiseInduced = 0.15;    // m/√s
+constexpr double kMomentNoiseInduced = 0.01; // A·m²/√s along B̂_e
 constexpr double kMomentMax = 50.0;      // A·m²: beyond any hand-held magnet or nearby steel
 constexpr double kScoreForget = 0.99;    // NIS average over about 1 s at 100 Hz
 constexpr double kFitScore = 4.0;        // mean NIS per axis the model may reach and still be believed
@@ -38,6 +42,8 @@ constexpr int kMovingLevel = 1;
 constexpr bool kGateOnHeld = false;          // Occam level of the moving-source half (see eff())
 constexpr double kEarthMargin = 1.5;     // the Earth-only model is kept unless a dipole's score
 constexpr double kEarthOffset = 0.5;     //   is below (earth − offset)/margin
+constexpr double kInducedFactor = 1.0;   // the induced kind's score weight among the sources
+constexpr double kMovingFactor = 2.0;    // the moving kind's
 constexpr double kSigmaMaxDeg = 5.0;     // heading σ above which the estimate is not trusted
 constexpr double kTrackedUt = 1.0;       // |D| at the reference point that counts as a source
 constexpr double kGradientUt = 1.0;      // its field's spread over the sensors must reach this ...
@@ -54,7 +60,6 @@ constexpr int kLearnSamples = 100;       // quiet samples to learn F and I when 
 constexpr double kOffsetPriorUt = 2.0;   // σ of a sensor's residual offset before any rotation
 constexpr double kOffsetNoise = 0.005;   // µT/√s: the offsets' slow drift
 
-using HRow = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, DipoleTracker::kMaxStates>;
 using PHt = Eigen::Matrix<double, Eigen::Dynamic, 3, 0, DipoleTracker::kMaxStates, 3>;
 
 DMat3 rz_t(double psi) {  // Rz(ψ)ᵀ
@@ -212,7 +217,7 @@ void DipoleTracker::learn_earth(const DipoleInput& in, const DMat3& c_pl) {
 }
 
 int DipoleTracker::grid_search(const DipoleInput& in, Candidate* out, int max_out, double prior_rad,
-                               double prior_sigma_rad) const {
+                               double prior_sigma_rad, bool induced) const {
   const bool prior = prior_sigma_rad > 0.0;
   const double w_prior = prior ? (kSigmaMeasUt * kSigmaMeasUt) / (prior_sigma_rad * prior_sigma_rad) : 0.0;
   if (!out || max_out < 1 || !earth_known()) return 0;
@@ -296,9 +301,51 @@ int DipoleTracker::grid_search(const DipoleInput& in, Candidate* out, int max_ou
     c.position_p = DVec3(r_max_, 0.0, 0.0);
     consider(c, true);
   }
+  DMat3 g[kMaxSensors];
+  if (induced) {
+    // An induced moment lies along the Earth's field: m_p = κ·e(ψ), so
+    // h_k = (I + κ·G_k)·e(ψ). For each (position, ψ) κ follows by scalar
+    // least squares; ψ is scanned (10° steps) and refined by halving steps.
+    for (int ri = 0; ri < kGridRadii; ++ri)
+      for (int di = 0; di < kGridDirections; ++di) {
+        const DVec3 sp = grid_radius_[ri] * grid_dir_[di];
+        for (int i = 0; i < nv; ++i) g[i] = dipole_moment_matrix(pos_[idx[i]] - sp);
+        auto cost_at = [&](double p, double* kappa) {
+          const DVec3 e = std::cos(p) * u1 + std::sin(p) * u2 + u3;
+          double aa = 0.0, num = 0.0, den = 0.0;
+          for (int i = 0; i < nv; ++i) {
+            const DVec3 a = hk[i] - e, ge = g[i] * e;
+            aa += a.dot(a), num += ge.dot(a), den += ge.dot(ge);
+          }
+          *kappa = den > 0.0 ? num / den : 0.0;
+          const double dp = prior ? wrap_pi(p - prior_rad) : 0.0;
+          return aa - (den > 0.0 ? num * num / den : 0.0) + w_prior * dp * dp;
+        };
+        double kappa = 0.0, best = 0.0, fbest = cost_at(0.0, &kappa);
+        for (int i = 1; i < 36; ++i) {
+          double kp = 0.0;
+          const double v = cost_at(i * 10.0 * kDeg, &kp);
+          if (v < fbest) fbest = v, best = i * 10.0 * kDeg, kappa = kp;
+        }
+        for (double step = 5.0 * kDeg; step > 0.3 * kDeg; step *= 0.5)
+          for (int sgn = -1; sgn <= 1; sgn += 2) {
+            double kp = 0.0;
+            const double v = cost_at(best + sgn * step, &kp);
+            if (v < fbest) fbest = v, best += sgn * step, kappa = kp;
+          }
+        Candidate c;
+        c.cost = fbest;
+        c.heading_rad = wrap_pi(best);
+        c.position_p = sp;
+        c.moment_p = kappa * (std::cos(best) * u1 + std::sin(best) * u2 + u3);
+        c.induced = true;
+        if (!(c.moment_p.norm() <= kMomentMax) || !std::isfinite(c.cost)) continue;
+        consider(c, false);
+      }
+    return found;
+  }
   // Each candidate position (platform frame): the moment is linear, so the
   // residual lives in the complement of span(G); M·x = x − G·N⁻¹·Gᵀx.
-  DMat3 g[kMaxSensors];
   for (int ri = 0; ri < kGridRadii; ++ri)
     for (int di = 0; di < kGridDirections; ++di) {
       const DVec3 sp = grid_radius_[ri] * grid_dir_[di];
@@ -342,8 +389,7 @@ int DipoleTracker::grid_search(const DipoleInput& in, Candidate* out, int max_ou
 }
 
 void DipoleTracker::seed(const DipoleInput& in, const DMat3& c_pl, bool all, int keep) {
-  constexpr int kCands = kBank / 2;
-  Candidate cand[kCands];
+  constexpr int kCands = kSlotsPerKind;
   // Once running, the heading the filters predicted is the grid's prior: a
   // single sample rarely pins the heading and the source together.
   double prior = 0.0, prior_sigma = 0.0;
@@ -352,8 +398,15 @@ void DipoleTracker::seed(const DipoleInput& in, const DMat3& c_pl, bool all, int
     prior = wrap_pi((good_heading_deg_ * kDeg) + good_rate_ * std::fmin(since, kHoldCoastS));
     prior_sigma = (good_sigma_deg_ + kHoldGrowthDegPerS * since + 3.0) * kDeg;
   }
-  const int nc = grid_search(in, cand, kCands, prior, prior_sigma);
-  if (nc == 0) return;
+  // A single-slot reseed takes the kinds in turn (fixed, moving, induced),
+  // and searches only the grid that kind needs.
+  const int one_kind = all ? -1 : (reseed_slot_++ % 3);
+  Candidate cand[kCands], cand_ind[kCands];
+  int nc = 0, nci = 0;
+  if (all || one_kind != static_cast<int>(Kind::Induced)) nc = grid_search(in, cand, kCands, prior, prior_sigma, false);
+  if (all || one_kind == static_cast<int>(Kind::Induced))
+    nci = grid_search(in, cand_ind, kCands, prior, prior_sigma, true);
+  if (nc == 0 && nci == 0) return;
   const bool have_sel = selected_ >= 0 && bank_[selected_].active;
   // The offsets belong to the sensors, not to a hypothesis: a newcomer
   // inherits the selected filter's estimate. Copied first, since the
@@ -371,24 +424,28 @@ void DipoleTracker::seed(const DipoleInput& in, const DMat3& c_pl, bool all, int
     off_p *= kOffsetPriorUt * kOffsetPriorUt;
   }
   const double sel_score = have_sel ? bank_[selected_].score : 1.0;
-  auto init = [&](Hypothesis& h, const Candidate& c) {
+  const DVec3 e_dir = earth_dir_l();
+  auto init = [&](Hypothesis& h, const Candidate& c, Kind kind) {
     const DMat3 q = c_pl * rz_t(c.heading_rad);
     h.x.setZero(nx_);
     h.p.setZero(nx_, nx_);
     h.active = true;
+    h.kind = kind;
     h.x(0) = c.heading_rad;
     h.x(1) = omega;
     h.x.segment<3>(2) = q.transpose() * c.position_p;
     h.x.segment<3>(5) = q.transpose() * c.moment_p;
     const double sd_s = 0.35 * c.position_p.norm();
     const double sd_m = 0.5 * c.moment_p.norm() + 0.05;
-    DVec3 diag_s = DVec3::Constant(sd_s * sd_s), diag_m = DVec3::Constant(sd_m * sd_m);
     h.x.segment(kCore, no) = off;
     h.p.block(kCore, kCore, no, no) = off_p;
     h.p(0, 0) = (5.0 * kDeg) * (5.0 * kDeg);
     h.p(1, 1) = 1.0;
-    h.p.diagonal().segment<3>(2) = diag_s;
-    h.p.diagonal().segment<3>(5) = diag_m;
+    h.p.diagonal().segment<3>(2) = DVec3::Constant(sd_s * sd_s);
+    // An induced moment's uncertainty is along B̂_e only (rank one), so the
+    // EKF keeps m in that direction.
+    if (kind == Kind::Induced) h.p.block<3, 3>(5, 5) = sd_m * sd_m * (e_dir * e_dir.transpose());
+    else h.p.diagonal().segment<3>(5) = DVec3::Constant(sd_m * sd_m);
     // A newcomer must prove itself against the incumbents.
     h.score = have_sel ? std::fmax(1.0, sel_score) * 1.5 : 1.0;
     h.age = 0;
@@ -397,21 +454,24 @@ void DipoleTracker::seed(const DipoleInput& in, const DMat3& c_pl, bool all, int
   };
   if (all) {
     for (int i = 0; i < kCands; ++i) {
-      for (int half = 0; half < 2; ++half) {
-        const int slot = i + half * kCands;
+      for (int k = 0; k < 3; ++k) {
+        const int slot = i + k * kCands;
         if (slot == keep) continue;
-        if (i < nc) init(bank_[slot], cand[i]);
+        const Kind kind = static_cast<Kind>(k);
+        const bool ind = kind == Kind::Induced;
+        if (i < (ind ? nci : nc)) init(bank_[slot], ind ? cand_ind[i] : cand[i], kind);
         else bank_[slot].active = false;
       }
     }
     return;
   }
-  // One slot in turn (alternating fixed / moving): the worst of that half
-  // unless it is the selected one, with the best candidate no active
-  // hypothesis already stands for.
-  const int half = reseed_slot_++ & 1;
+  // One slot of that kind: the worst unless it is the selected one, with the
+  // best candidate no active hypothesis of the kind already stands for.
+  const Kind kind = static_cast<Kind>(one_kind);
+  const Candidate* list = kind == Kind::Induced ? cand_ind : cand;
+  const int n_list = kind == Kind::Induced ? nci : nc;
   int worst = -1;
-  for (int i = half * kCands; i < (half + 1) * kCands; ++i) {
+  for (int i = one_kind * kCands; i < (one_kind + 1) * kCands; ++i) {
     if (i == selected_) continue;
     if (!bank_[i].active) {
       worst = i;
@@ -420,17 +480,17 @@ void DipoleTracker::seed(const DipoleInput& in, const DMat3& c_pl, bool all, int
     if (worst < 0 || bank_[i].score > bank_[worst].score) worst = i;
   }
   if (worst < 0) return;
-  for (int ci = 0; ci < nc; ++ci) {
-    const DMat3 q = c_pl * rz_t(cand[ci].heading_rad);
-    const DVec3 s_l = q.transpose() * cand[ci].position_p;
+  for (int ci = 0; ci < n_list; ++ci) {
+    const DMat3 q = c_pl * rz_t(list[ci].heading_rad);
+    const DVec3 s_l = q.transpose() * list[ci].position_p;
     bool dup = false;
-    for (int i = 0; i < kBank && !dup; ++i) {
+    for (int i = one_kind * kCands; i < (one_kind + 1) * kCands && !dup; ++i) {
       if (!bank_[i].active || i == worst) continue;
-      dup = std::fabs(wrap_pi(bank_[i].x(0) - cand[ci].heading_rad)) < 10.0 * kDeg &&
+      dup = std::fabs(wrap_pi(bank_[i].x(0) - list[ci].heading_rad)) < 10.0 * kDeg &&
             (bank_[i].x.segment<3>(2) - s_l).norm() < 0.4 * s_l.norm();
     }
     if (!dup) {
-      init(bank_[worst], cand[ci]);
+      init(bank_[worst], list[ci], kind);
       return;
     }
   }
@@ -446,7 +506,7 @@ void DipoleTracker::sync_earth_from(const Hypothesis& h) {
   earth_.active = true;
 }
 
-void DipoleTracker::predict(Hypothesis& h, double dt, bool moving, bool earth_only) const {
+void DipoleTracker::predict(Hypothesis& h, double dt, bool earth_only) const {
   h.x(0) = wrap_pi(h.x(0) + h.x(1) * dt);
   // P ← F·P·Fᵀ with F = I + dt·e₀e₁ᵀ, done in place.
   Cov& p = h.p;
@@ -457,11 +517,16 @@ void DipoleTracker::predict(Hypothesis& h, double dt, bool moving, bool earth_on
   p(0, 1) += qw * dt * dt / 2.0;
   p(1, 0) += qw * dt * dt / 2.0;
   p(1, 1) += qw * dt;
-  const double qs = moving ? kPosNoiseMoving : kPosNoiseFixed;
-  const double qm = moving ? kMomentNoiseMoving : kMomentNoiseFixed;
-  for (int i = 0; i < 3 && !earth_only; ++i) {
-    p(2 + i, 2 + i) += qs * qs * dt;
-    p(5 + i, 5 + i) += qm * qm * dt;
+  if (!earth_only) {
+    const double qs = h.kind == Kind::Moving ? kPosNoiseMoving : h.kind == Kind::Induced ? kPosNoiseInduced : kPosNoiseFixed;
+    for (int i = 0; i < 3; ++i) p(2 + i, 2 + i) += qs * qs * dt;
+    if (h.kind == Kind::Induced) {
+      const DVec3 e = earth_dir_l();
+      p.block<3, 3>(5, 5) += kMomentNoiseInduced * kMomentNoiseInduced * dt * (e * e.transpose());
+    } else {
+      const double qm = h.kind == Kind::Moving ? kMomentNoiseMoving : kMomentNoiseFixed;
+      for (int i = 0; i < 3; ++i) p(5 + i, 5 + i) += qm * qm * dt;
+    }
   }
   for (int i = kCore; i < nx_; ++i) p(i, i) += kOffsetNoise * kOffsetNoise * dt;
 }
@@ -481,23 +546,32 @@ void DipoleTracker::correct(Hypothesis& h, const DipoleInput& in, const DMat3& c
     const DVec3 s = h.x.segment<3>(2), m = h.x.segment<3>(5);
     const DVec3 d = q.transpose() * pos_[k] - s;
     const DVec3 bsum = earth_only ? be : DVec3(be + dipole_field_ut(m, d));
-    HRow hm(3, nx_);
-    hm.setZero();
+    // H is sparse: ψ, the source (s, m) and this sensor's offset only (ψ̇ and
+    // the source's velocity do not enter the field), so P·Hᵀ and H·P·Hᵀ are
+    // formed from those columns (about half the work of the dense product).
+    Eigen::Matrix<double, 3, 1> h_psi;
+    Eigen::Matrix<double, 3, 6> h_src;
+    const int ok_col = kCore + 3 * k;
     if (earth_only) {
-      hm.col(0) = dq * bsum;
+      h_psi = dq * bsum;
+      h_src.setZero();
     } else {
       const DMat3 j = dipole_field_jacobian(m, d);
-      hm.col(0) = dq * bsum + q * (j * (dq.transpose() * pos_[k]));
-      hm.block<3, 3>(0, 2) = -q * j;
-      hm.block<3, 3>(0, 5) = q * dipole_moment_matrix(d);
+      h_psi = dq * bsum + q * (j * (dq.transpose() * pos_[k]));
+      h_src.leftCols<3>() = -q * j;
+      h_src.rightCols<3>() = q * dipole_moment_matrix(d);
     }
-    hm.block<3, 3>(0, kCore + 3 * k).setIdentity();
     const DVec3 y = DVec3(in.field_ut[k][0], in.field_ut[k][1], in.field_ut[k][2]) - q * bsum -
-                    h.x.segment<3>(kCore + 3 * k);
+                    h.x.segment<3>(ok_col);
     PHt pht(nx_, 3);
-    pht.noalias() = h.p.lazyProduct(hm.transpose());
+    pht.noalias() = h.p.col(0) * h_psi.transpose();
+    if (!earth_only) pht.noalias() += h.p.middleCols<6>(2).lazyProduct(h_src.transpose());
+    pht += h.p.middleCols<3>(ok_col);
     DMat3 sm;
-    sm.noalias() = hm.lazyProduct(pht);
+    sm.noalias() = h_psi * pht.row(0);
+    if (!earth_only) sm.noalias() += h_src.lazyProduct(pht.middleRows<6>(2));
+    sm += pht.middleRows<3>(ok_col);
+    sm = 0.5 * (sm + sm.transpose()).eval();
     sm += r;
     bool ok = false;
     DMat3 sinv;
@@ -509,9 +583,9 @@ void DipoleTracker::correct(Hypothesis& h, const DipoleInput& in, const DMat3& c
     axes += 3;
     h.x.noalias() += kg.lazyProduct(y);
     h.x(0) = wrap_pi(h.x(0));
-    h.p.noalias() -= kg.lazyProduct(pht.transpose());
-    for (int a = 0; a < nx_; ++a)
-      for (int b = a + 1; b < nx_; ++b) h.p(a, b) = h.p(b, a) = 0.5 * (h.p(a, b) + h.p(b, a));
+    // P ← P − K·(P·Hᵀ)ᵀ, formed on the lower triangle and mirrored (symmetric by construction).
+    for (int b = 0; b < nx_; ++b)
+      for (int a = b; a < nx_; ++a) h.p(b, a) = h.p(a, b) -= kg.row(a).dot(pht.row(b));
   }
   if (axes > 0) h.score = kScoreForget * h.score + (1.0 - kScoreForget) * std::fmin(nis / axes, 100.0);
   if (!earth_only) project(h);
@@ -525,6 +599,10 @@ void DipoleTracker::project(Hypothesis& h) const {
   if (!(r >= r_min_)) s = r > 0.0 ? DVec3(s * (r_min_ / r)) : DVec3(r_min_, 0.0, 0.0);
   else if (r > r_max_) s *= r_max_ / r;
   h.x.segment<3>(2) = s;
+  if (h.kind == Kind::Induced) {
+    const DVec3 e = earth_dir_l();
+    h.x.segment<3>(5) = e.dot(h.x.segment<3>(5)) * e;
+  }
   const double mn = h.x.segment<3>(5).norm();
   if (mn > kMomentMax) h.x.segment<3>(5) *= kMomentMax / mn;
   for (int i = 0; i < nx_; ++i)
@@ -584,8 +662,8 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
 
   if (nv < 2) {
     for (int i = 0; i < kBank; ++i)
-      if (bank_[i].active) predict(bank_[i], dt, i >= kBank / 2, false);
-    if (earth_.active) predict(earth_, dt, false, true);
+      if (bank_[i].active) predict(bank_[i], dt, false);
+    if (earth_.active) predict(earth_, dt, true);
     fallback(false);
     return;
   }
@@ -611,13 +689,13 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
   for (int i = 0; i < kBank; ++i) {
     Hypothesis& h = bank_[i];
     if (!h.active) continue;
-    predict(h, dt, i >= kBank / 2, false);
+    predict(h, dt, false);
     correct(h, in, c_pl, false);
     ++h.age;
     h.turned += std::fabs(h.x(1)) * dt;
   }
   if (earth_.active) {
-    predict(earth_, dt, false, true);
+    predict(earth_, dt, true);
     correct(earth_, in, c_pl, true);
     ++earth_.age;
   }
@@ -638,18 +716,29 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
   // source must beat the Earth alone, and a moving one a fixed one, by a
   // margin (a moving source can otherwise trade its position for heading).
   auto eff = [&](int i) {
-    const int level = i < kBank / 2 ? 1 : kMovingLevel;
+    const int level = kind_of(i) == Kind::Moving ? kMovingLevel : 1;
     return bank_[i].score * (level == 1 ? kEarthMargin : kEarthMargin * kEarthMargin) + kEarthOffset * level;
+  };
+  // Among the source hypotheses the scores are compared as ratios: the
+  // Occam offset above is for "a source or none", and at noise-level scores
+  // it would hide a factor of two between a right and a wrong (position,
+  // heading) pair (a wrong one fitted at 0.15 against the right one's 0.07,
+  // 45° off, in DipoleTracker.LocatesInducedDipoleAlongTheEarthsField).
+  // A moving source explains noise better (its position absorbs it), so its
+  // score counts more.
+  auto rank = [&](int i) {
+    const Kind k = kind_of(i);
+    return bank_[i].score * (k == Kind::Induced ? kInducedFactor : k == Kind::Moving ? kMovingFactor : 1.0);
   };
   int best = -1;
   for (int pass = 0; pass < 2 && best < 0; ++pass)
     for (int i = 0; i < kBank; ++i) {
       const Hypothesis& h = bank_[i];
       if (!h.active || (pass == 0 && (h.age < kEligibleAge || !consistent(h)))) continue;
-      if (best < 0 || eff(i) < eff(best)) best = i;
+      if (best < 0 || rank(i) < rank(best)) best = i;
     }
   if (best >= 0) {
-    if (selected_ < 0 || !bank_[selected_].active || (best != selected_ && eff(best) < kSwitchRatio * eff(selected_)))
+    if (selected_ < 0 || !bank_[selected_].active || (best != selected_ && rank(best) < kSwitchRatio * rank(selected_)))
       selected_ = best;
   } else {
     selected_ = -1;
@@ -711,6 +800,7 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
   out.source = SKEWMAG_HEADING_DIPOLE;
   out.magnetic_heading_deg = wrap_deg(psi / kDeg);
   out.heading_sigma_deg = sigma_deg;
+  out.induced = !use_earth_ && h.kind == Kind::Induced;
   if (d0 >= kTrackedUt) {
     out.tracked = true;
     const DVec3 sp = q * s, mp = q * m;

@@ -22,6 +22,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 
 #include "fusion/settings.hpp"
@@ -62,6 +63,7 @@ struct DipoleResult {
   skewmag_heading_source source = SKEWMAG_HEADING_FUSION;
   bool tracked = false;               // a near source is estimated (fields below)
   bool unobservable = false;          // source and Earth could not be separated now
+  bool induced = false;               // the selected hypothesis is an induced source (m ∥ B_e)
   double source_position_m[3] = {0, 0, 0};  // platform frame
   double source_moment_am2[3] = {0, 0, 0};  // platform frame
   double dipole_at_centre_ut = 0.0;   // |D| of the selected hypothesis at the reference point
@@ -76,7 +78,14 @@ class DipoleTracker {
   // sensors looks like a gradient.
   static constexpr int kCore = 8;
   static constexpr int kMaxStates = kCore + 3 * kMaxSensors;
-  static constexpr int kBank = 6;            // slots 0..2 source fixed, 3..5 source moving
+  // Slots 0..2: a permanent source fixed in the room; 3..5: a permanent
+  // source that moves (a magnet carried past); 6..8: an induced source
+  // (soft iron magnetised by the Earth's field, so m = µ·B̂_e: one scalar
+  // instead of three), free to move (a steel block slid in).
+  static constexpr int kBank = 9;
+  static constexpr int kSlotsPerKind = 3;
+  enum class Kind { Fixed = 0, Moving = 1, Induced = 2 };
+  static Kind kind_of(int slot) { return static_cast<Kind>(slot / kSlotsPerKind); }
   static constexpr int kGridRadii = 9;
   static constexpr int kGridDirections = 26;
   static constexpr int kGridCandidates = kGridRadii * kGridDirections + 1;  // + "no source"
@@ -101,12 +110,15 @@ class DipoleTracker {
     double heading_rad = 0.0;
     DVec3 position_p = DVec3::Zero();  // platform frame
     DVec3 moment_p = DVec3::Zero();
+    bool induced = false;  // moment constrained along the Earth's field
   };
   // Writes up to `max_out` best distinct candidates, returns how many. With
   // prior_sigma_rad > 0 the heading is also held to prior_rad (the cost then
   // adds (ψ − prior)²/σ² to the residual over the measurement variance).
+  // With `induced` the moment is held along the Earth's field (one scalar
+  // per position: h_k = (I + κ·G_k)·e(ψ), κ = µ/F).
   int grid_search(const DipoleInput& in, Candidate* out, int max_out, double prior_rad = 0.0,
-                  double prior_sigma_rad = 0.0) const;
+                  double prior_sigma_rad = 0.0, bool induced = false) const;
 
  private:
   struct Hypothesis {
@@ -116,17 +128,20 @@ class DipoleTracker {
     int age = 0;          // updates since seeded
     double turned = 0.0;  // rad the platform turned (by this filter's ψ̇) since seeded
     bool active = false;
+    Kind kind = Kind::Fixed;
   };
 
   bool earth_known() const { return field_ut_ > 0.0; }
   void learn_earth(const DipoleInput& in, const DMat3& c_pl);
   void seed(const DipoleInput& in, const DMat3& c_pl, bool all, int keep);
   // earth_only: the Earth-only model (no source; m stays 0).
-  void predict(Hypothesis& h, double dt, bool moving, bool earth_only) const;
+  void predict(Hypothesis& h, double dt, bool earth_only) const;
   void correct(Hypothesis& h, const DipoleInput& in, const DMat3& c_pl, bool earth_only) const;
   void sync_earth_from(const Hypothesis& h);
   void project(Hypothesis& h) const;
   DVec3 earth_l() const;
+  // The Earth's field direction in L (the induced moment's direction).
+  DVec3 earth_dir_l() const { return DVec3(std::cos(incl_rad_), 0.0, std::sin(incl_rad_)); }
 
   int sensors_ = 3;
   int nx_ = kCore + 9;
