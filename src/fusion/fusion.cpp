@@ -189,6 +189,7 @@ void Fusion::write_detection(skewmag_output& out) const {
   out.disturbance_score = detection_.score;
   for (int i = 0; i < SKEWMAG_EVIDENCE_COUNT; ++i) out.evidence[i] = detection_.evidence[i];
   out.evidence_mask = detection_.evidence_mask;
+  out.evidence_gyro = detection_.evidence_gyro;
   if (detection_.disturbed) out.status |= SKEWMAG_OUT_DISTURBED;
 }
 
@@ -231,6 +232,8 @@ void Fusion::update(const skewmag_sample_set& in, skewmag_output& out) {
   di.used_mask = out.used_mask;
   di.engine_status = out.status;
   di.direction = out.direction;
+  di.t = in.t;
+  di.gyro = in.has_gyro ? in.gyro_rad_s : nullptr;
   detector_.update(di, detection_);
   write_detection(out);
 
