@@ -32,7 +32,7 @@ void GyroAiding::reset() {
   for (auto& row : p_)
     for (double& v : row) v = 0.0;
   flagged_deg_ = sd_prev_ = kFlaggedFloorDeg;
-  refused_s_ = 0.0;
+  refused_s_ = flag_refused_s_ = 0.0;
   clean_s_ = 0.0;
   was_trusted_ = false;
   ever_trusted_ = false;
@@ -155,16 +155,19 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o, double 
     // Propagation over [t_last, t] with the mean of the two rates.
     const double w = 0.5 * (rate + rate_last_dps_) - bias_dps_;
     psi_deg_ = wrap_deg(psi_deg_ + w * dt);
-    // d = σ_d·u with u a unit Gauss-Markov process: when the σ the earlier
-    // stages state for their heading changes, d's scale follows it.
-    // x ← F x with F = [1 −dt 0; 0 1 0; 0 0 φ·σ_d/σ_d,prev].
+    // d: Gauss-Markov with the σ the earlier stages state for their heading.
+    // When that σ falls, the disturbance shrank: d and its covariances scale
+    // down with it. When it rises, a new disturbance adds to the old one:
+    // its variance is added, d's estimate stays.
+    // x ← F x with F = [1 −dt 0; 0 1 0; 0 0 φ·min(1, σ_d/σ_d,prev)].
     const double sd = trusted ? kTrustedSigmaDeg : flagged_deg_;
     const double tau = trusted ? kTrustedTauS : kFlaggedTauS;
     const double phi = std::exp(-dt / tau);
-    const double scale = phi * sd / sd_prev_;
-    d_deg_ *= scale;
+    const double scale = phi * std::fmin(1.0, sd / sd_prev_);
+    d_deg_ = wrap180(d_deg_ * scale);
     const double turn = std::fabs(w * dt);
-    const double qd = sd * sd * (1.0 - phi * phi + turn / kTurnDecorrelationDeg);
+    const double rise = sd > sd_prev_ ? sd * sd - sd_prev_ * sd_prev_ : 0.0;
+    const double qd = sd * sd * (1.0 - phi * phi + turn / kTurnDecorrelationDeg) + rise;
     sd_prev_ = sd;
     double f[3][3] = {{1.0, -dt, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, scale}};
     double fp[3][3], n[3][3];
@@ -199,8 +202,8 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o, double 
       const double ph[3] = {p_[0][0] + p_[0][2], p_[1][0] + p_[1][2], p_[2][0] + p_[2][2]};
       const double hph = ph[0] + ph[2];
       const double s = hph + r;
-      const double gate = kGateDeg + kGateSigma * std::sqrt(std::fmax(hph, 0.0));
-      if (!trusted || std::fabs(nu) <= gate) {
+      const double gate = (trusted ? kGateDeg : kFlaggedGateDeg) + kGateSigma * std::sqrt(std::fmax(hph, 0.0));
+      if (std::fabs(nu) <= gate) {
         // The tracker's compensated heading through a disturbance corrects ψ
         // but does not teach b: its errors wander for seconds with a σ that
         // does not show it (b is a "consider" state then, Joseph form below).
@@ -217,9 +220,19 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o, double 
           for (int j = 0; j < 3; ++j) n[i][j] = p_[i][j] - k[i] * ph[j] - ph[i] * k[j] + k[i] * k[j] * s;
         for (int i = 0; i < 3; ++i)
           for (int j = 0; j < 3; ++j) p_[i][j] = 0.5 * (n[i][j] + n[j][i]);
+        flag_refused_s_ = 0.0;
         if (trusted) {
           refused_s_ = 0.0;
           corrected = true;
+        }
+      } else if (!trusted) {
+        // Refused for long: d no longer describes the disturbance (it kept
+        // an onset's or a flip's residue); it starts again from its prior.
+        if ((flag_refused_s_ += dt) >= kFlaggedReopenS) {
+          d_deg_ = 0.0;
+          p_[0][2] = p_[2][0] = p_[1][2] = p_[2][1] = 0.0;
+          p_[2][2] = flagged_deg_ * flagged_deg_;
+          flag_refused_s_ = 0.0;
         }
       } else if ((refused_s_ += dt) >= kRecoveryS) {
         // The field has been called clean for that long: the gyro is the suspect.

@@ -37,6 +37,11 @@ class GyroAiding {
   // wide enough for any disturbance.
   static constexpr double kGateDeg = 10.0;
   static constexpr double kGateSigma = 3.0;
+  // The same gate for a flagged heading: d takes the disturbance's slow
+  // changes, a jump beyond this is its onset (which the stated σ lags).
+  static constexpr double kFlaggedGateDeg = 3.0;
+  // Flagged headings refused this long in a row re-open d.
+  static constexpr double kFlaggedReopenS = 1.0;
   // Refusals while the detector says clean before the heading is re-seeded.
   static constexpr double kRecoveryS = 10.0;
   // A correction is taken only after its source has been called clean (and
@@ -120,6 +125,7 @@ class GyroAiding {
   double flagged_deg_ = kFlaggedFloorDeg;  // σ of d while flagged, smoothed
   double sd_prev_ = kFlaggedFloorDeg;      // σ of d at the previous update
   double refused_s_ = 0.0;  // refused corrections while the detector said clean
+  double flag_refused_s_ = 0.0;  // refused flagged measurements in a row
   double clean_s_ = 0.0;    // how long the correction source has been clean and valid
   bool was_trusted_ = false;  // the previous update's heading was trusted
   bool ever_trusted_ = false;  // a trusted heading corrected ψ since the start
