@@ -19,7 +19,9 @@ constexpr double kSigmaMeasUt = 1.0;     // per axis: white noise, residual bias
 constexpr double kHeadingNoise = 0.02;   // rad/√s on ψ
 constexpr double kRateNoise = 2.0;       // rad/s/√s on ψ̇ (the turntable's 90° steps)
 constexpr double kPosNoiseFixed = 0.003; // m/√s: a source fixed in the room
-constexpr double kPosNoiseMoving = 0.3;  // m/√s: a magnet carried past
+constexpr double kPosNoiseMoving = 0.1; // m/√s: a magnet carried past (beside its velocity)
+constexpr double kAccelNoiseMoving = 0.2; // m/s²/√s on its velocity (walking pace, stops at the ends)
+constexpr double kVelPriorMoving = 0.5;  // m/s, σ of a new moving source's velocity
 constexpr double kMomentNoiseFixed = 0.01;   // A·m²/√s
 constexpr double kMomentNoiseMoving = 0.05;  // A·m²/√s
 // An induced source (steel slid in at walking pace): its position wanders
@@ -442,6 +444,7 @@ void DipoleTracker::seed(const DipoleInput& in, const DMat3& c_pl, bool all, int
     h.p(0, 0) = (5.0 * kDeg) * (5.0 * kDeg);
     h.p(1, 1) = 1.0;
     h.p.diagonal().segment<3>(2) = DVec3::Constant(sd_s * sd_s);
+    if (kind == Kind::Moving) h.p.diagonal().segment<3>(kVel) = DVec3::Constant(kVelPriorMoving * kVelPriorMoving);
     // An induced moment's uncertainty is along B̂_e only (rank one), so the
     // EKF keeps m in that direction.
     if (kind == Kind::Induced) h.p.block<3, 3>(5, 5) = sd_m * sd_m * (e_dir * e_dir.transpose());
@@ -499,9 +502,9 @@ void DipoleTracker::seed(const DipoleInput& in, const DMat3& c_pl, bool all, int
 void DipoleTracker::sync_earth_from(const Hypothesis& h) {
   const double score = earth_.score;
   earth_ = h;
-  earth_.x.segment<6>(2).setZero();
-  earth_.p.middleRows<6>(2).setZero();
-  earth_.p.middleCols<6>(2).setZero();
+  earth_.x.segment<9>(2).setZero();
+  earth_.p.middleRows<9>(2).setZero();
+  earth_.p.middleCols<9>(2).setZero();
   earth_.score = score;
   earth_.active = true;
 }
@@ -517,6 +520,13 @@ void DipoleTracker::predict(Hypothesis& h, double dt, bool earth_only) const {
   p(0, 1) += qw * dt * dt / 2.0;
   p(1, 0) += qw * dt * dt / 2.0;
   p(1, 1) += qw * dt;
+  if (!earth_only && h.kind == Kind::Moving) {
+    // Constant velocity: s ← s + v·dt, P ← F·P·Fᵀ with F = I + dt·E_sv.
+    h.x.segment<3>(2) += dt * h.x.segment<3>(kVel);
+    p.middleRows<3>(2) += dt * p.middleRows<3>(kVel);
+    p.middleCols<3>(2) += dt * p.middleCols<3>(kVel);
+    for (int i = 0; i < 3; ++i) p(kVel + i, kVel + i) += kAccelNoiseMoving * kAccelNoiseMoving * dt;
+  }
   if (!earth_only) {
     const double qs = h.kind == Kind::Moving ? kPosNoiseMoving : h.kind == Kind::Induced ? kPosNoiseInduced : kPosNoiseFixed;
     for (int i = 0; i < 3; ++i) p(2 + i, 2 + i) += qs * qs * dt;

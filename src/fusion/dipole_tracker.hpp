@@ -72,11 +72,13 @@ struct DipoleResult {
 
 class DipoleTracker {
  public:
-  // ψ, ψ̇, s (3), m (3), then each sensor's residual offset b_k (3, platform
-  // frame): uncalibrated hard iron is fixed to the platform while a room-fixed
-  // source turns with it, and without b_k an offset difference between two
-  // sensors looks like a gradient.
-  static constexpr int kCore = 8;
+  // ψ, ψ̇, s (3), m (3), the source's velocity v (3, the moving kind only;
+  // 0 with no uncertainty for the others), then each sensor's residual
+  // offset b_k (3, platform frame): uncalibrated hard iron is fixed to the
+  // platform while a room-fixed source turns with it, and without b_k an
+  // offset difference between two sensors looks like a gradient.
+  static constexpr int kCore = 11;
+  static constexpr int kVel = 8;
   static constexpr int kMaxStates = kCore + 3 * kMaxSensors;
   // Slots 0..2: a permanent source fixed in the room; 3..5: a permanent
   // source that moves (a magnet carried past); 6..8: an induced source
@@ -144,7 +146,7 @@ class DipoleTracker {
   DVec3 earth_dir_l() const { return DVec3(std::cos(incl_rad_), 0.0, std::sin(incl_rad_)); }
 
   int sensors_ = 3;
-  int nx_ = kCore + 9;
+  int nx_ = kCore + 3 * kMaxSensors;
   DVec3 pos_[kMaxSensors];
   double r_min_ = 0.04, r_max_ = 1.0;
   double field_ut_ = 0.0, incl_rad_ = 0.0;
