@@ -4,6 +4,7 @@
 // physics as src/sim (each sensor reads Earth + dipole at its own place).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -185,6 +186,49 @@ TEST(DipoleTracker, LocatesInducedDipoleAlongTheEarthsField) {
   EXPECT_GT(induced, count * 9 / 10);
   EXPECT_LT(pos_err_max, 0.03);  // stated tolerance: 3 cm at 15 cm
   EXPECT_LT(dir_err_max, 1.0);   // the moment stays along B_e
+}
+
+// The magnet-pass case: a 1.03 A·m² magnet carried at 0.5 m/s along a line
+// 0.15 m east of p (5 cm above), 3 s pauses 1 m away, while the platform
+// turns at 30°/s. The moving kind (constant velocity) must follow it: the
+// heading stays right while it passes, and the source is located.
+TEST(DipoleTracker, FollowsAMagnetCarriedPast) {
+  const sf::Settings s = settings3();
+  sf::DipoleTracker tr;
+  tr.configure(s);
+  Scene sc;
+  sc.moment_world = DVec3(1.03, 0.0, 0.0);
+  Noise n;
+  double se = 0.0, pos_se = 0.0;
+  int count = 0, tracked = 0;
+  for (int i = 0; i < 4200; ++i) {  // 42 s: three round trips of 14 s
+    const double t = i * 0.01;
+    const double u = std::fmod(t, 14.0);  // 4 s out, 3 s pause, 4 s back, 3 s pause
+    const double x = u < 4.0 ? -1.0 + 0.5 * u : u < 7.0 ? 1.0 : u < 11.0 ? 1.0 - 0.5 * (u - 7.0) : -1.0;
+    sc.src_world = DVec3(x, 0.15, -0.05);
+    const double psi = (20.0 + 30.0 * t) * kDeg;
+    sf::DipoleResult r;
+    tr.update(sample(s, sc, t, psi, n), r);
+    ASSERT_TRUE(std::isfinite(r.magnetic_heading_deg) && std::isfinite(r.heading_sigma_deg));
+    // Judge the passes after the first round trip, while the magnet is within
+    // 0.4 m (its field at p above about 3 µT).
+    if (t < 14.0 || std::fabs(x) > 0.4) continue;
+    const double e = wrap180(r.magnetic_heading_deg - psi / kDeg);
+    se += e * e;
+    ++count;
+    if (r.tracked) {
+      ++tracked;
+      const DVec3 truth_p = rz(psi).transpose() * sc.src_world;
+      const DVec3 est_p(r.source_position_m[0], r.source_position_m[1], r.source_position_m[2]);
+      pos_se += (est_p - truth_p).squaredNorm();
+    }
+  }
+  const double rmse = std::sqrt(se / count);
+  // Measured 5.8° / 71 % / 0.10 m; with the moving kind's noise set to the
+  // fixed kind's, 33° / 45 % / 0.33 m (the field at p reaches 26 µT).
+  EXPECT_LT(rmse, 8.0);
+  EXPECT_GT(tracked, count * 6 / 10);
+  EXPECT_LT(std::sqrt(pos_se / std::max(tracked, 1)), 0.15);  // stated tolerance: 15 cm rms while it moves
 }
 
 // One noise-free sample: the induced grid finds the heading and the
