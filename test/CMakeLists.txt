@@ -56,6 +56,11 @@ if(TARGET skewmag_cli)
   # turntable scenarios (docs/detection.md): exit 3 when they are missed.
   add_test(NAME cli.bench_detection COMMAND skewmag_cli bench-detection --duration 40
     --scenario turntable-clean --scenario turntable-magnet --scenario magnet-pass --scenario ferromagnetic
-    --check-tp 0.95 --check-fp 0.02)
+    --check-tp 0.95 --check-fp 0.02 --check-each)
   set_tests_properties(cli.bench_detection PROPERTIES TIMEOUT 120)
+  # The corridor (seed 1, 150 s, 1 s): the gyro evidence lifts the combined
+  # flag from 86 % to 92 % TP at 0.7 % FP (docs/detection.md); fails without it.
+  add_test(NAME cli.bench_detection_corridor COMMAND skewmag_cli bench-detection --scenario corridor
+    --check-detector combined+gyro --check-tp 0.90 --check-fp 0.02)
+  set_tests_properties(cli.bench_detection_corridor PROPERTIES TIMEOUT 120)
 endif()

@@ -34,9 +34,15 @@ double dip_deg(const Vec3& b, const double* accel) {
 
 const char* bench_detector_name(int d) {
   static const char* const names[kDetectorCount] = {
-      "norm", "dip", "gradient", "correlation", "combined", "rss of four", "max of four",
-      "1-mag norm/dip", "paper rho"};
+      "norm", "dip", "gradient", "correlation", "gyro", "combined", "combined+gyro", "rss of four",
+      "max of four", "1-mag norm/dip", "paper rho"};
   return d >= 0 && d < kDetectorCount ? names[d] : "?";
+}
+
+int bench_detector_from_name(const char* name) {
+  for (int d = 0; d < kDetectorCount; ++d)
+    if (name && std::strcmp(name, bench_detector_name(d)) == 0) return d;
+  return -1;
 }
 
 DetectionBenchOptions::DetectionBenchOptions() { skewmag_fusion_config_default(&config); }
@@ -85,8 +91,14 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
       }
       c.reference_field_ut = spec.scene.earth.total_ut;
       c.reference_inclination_deg = spec.scene.earth.inclination_deg;
+      // f sees the magnetometers and the accelerometer, fg also the gyro.
       skewmag_fusion* f = nullptr;
+      skewmag_fusion* fg = nullptr;
       if ((st = skewmag_fusion_create(&c, &f)) != SKEWMAG_OK) return st;
+      if ((st = skewmag_fusion_create(&c, &fg)) != SKEWMAG_OK) {
+        skewmag_fusion_destroy(f);
+        return st;
+      }
 
       // The same models simulate() draws (same seed and streams), so their
       // static errors are the calibration a perfect fit would find:
@@ -109,8 +121,10 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
           cal.hard_iron_ut[i] = bias[k][i];
           for (int j = 0; j < 3; ++j) cal.soft_iron[i * 3 + j] = inv_gain[k](i, j);
         }
-        if ((st = skewmag_fusion_set_calibration(f, static_cast<uint32_t>(k), &cal)) != SKEWMAG_OK) {
+        if ((st = skewmag_fusion_set_calibration(f, static_cast<uint32_t>(k), &cal)) != SKEWMAG_OK ||
+            (st = skewmag_fusion_set_calibration(fg, static_cast<uint32_t>(k), &cal)) != SKEWMAG_OK) {
           skewmag_fusion_destroy(f);
+          skewmag_fusion_destroy(fg);
           return st;
         }
       }
@@ -119,11 +133,16 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
       DetectionCounts counts;
       std::size_t samples = 0;
       simulate(spec, seed, [&](const io::Record& r) {
-        const skewmag_sample_set s = io::sample_set_from_record(r, true, false);
+        const skewmag_sample_set s = io::sample_set_from_record(r, !o.level, false);
         skewmag_output y;
         std::memset(&y, 0, sizeof y);
         y.struct_size = sizeof y;
         if ((st = skewmag_fusion_update(f, &s, &y)) != SKEWMAG_OK) return false;
+        const skewmag_sample_set sg = io::sample_set_from_record(r, !o.level, true);
+        skewmag_output yg;
+        std::memset(&yg, 0, sizeof yg);
+        yg.struct_size = sizeof yg;
+        if ((st = skewmag_fusion_update(fg, &sg, &yg)) != SKEWMAG_OK) return false;
         ++samples;
         const bool disturbed = r.disturbance_ref_ut > o.disturbed_ut;
         const bool clean = r.disturbance_ref_ut < o.clean_ut;
@@ -136,7 +155,10 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
           flag[i] = have && y.evidence[i] > c.detect_threshold;
           if (have) rss += y.evidence[i] * y.evidence[i];
         }
+        flag[kDetectGyro] =
+            (yg.evidence_mask & SKEWMAG_EVIDENCE_MASK_GYRO) && yg.evidence_gyro > c.detect_threshold;
         flag[kDetectCombined] = (y.status & SKEWMAG_OUT_DISTURBED) != 0;
+        flag[kDetectCombinedGyro] = (yg.status & SKEWMAG_OUT_DISTURBED) != 0;
         flag[kDetectRss] = std::sqrt(rss) > c.detect_threshold;
         {
           double mx = 0.0;
@@ -148,7 +170,7 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
         const Vec3 b0 = mount[0] * (inv_gain[0] * (m0 - bias[0]));
         flag[kDetectSingleNormDip] =
             std::fabs(b0.norm() - ref_f) > kSingleNormFraction * ref_f ||
-            std::fabs(dip_deg(b0, r.has_accel ? r.accel_m_s2 : nullptr) - ref_i) > kSingleDipDeg;
+            std::fabs(dip_deg(b0, r.has_accel && !o.level ? r.accel_m_s2 : nullptr) - ref_i) > kSingleDipDeg;
         // The paper's statistic as it stands: any sensor's ρ low on any axis.
         if (!(y.status & SKEWMAG_OUT_WINDOW_FILLING))
           for (int k = 0; k < r.sensors; ++k)
@@ -163,6 +185,7 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
         return true;
       });
       skewmag_fusion_destroy(f);
+      skewmag_fusion_destroy(fg);
       if (st != SKEWMAG_OK) return st;
       sr.samples += samples;
       sr.counts.merge(counts);

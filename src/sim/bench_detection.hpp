@@ -20,14 +20,19 @@ enum BenchDetector : int {
   kDetectDip,
   kDetectGradient,
   kDetectCorrelation,
-  kDetectCombined,        // the library's SKEWMAG_OUT_DISTURBED: max(rss(norm, dip), gradient, correlation)
-  kDetectRss,             // root-sum-square of the available evidence instead of the max
-  kDetectMax,             // the largest single evidence instead
+  kDetectGyro,            // the gyro evidence alone (sample sets with the simulated gyro)
+  kDetectCombined,        // the library's SKEWMAG_OUT_DISTURBED without a gyro:
+                          //   max(rss(norm, dip), gradient, correlation)
+  kDetectCombinedGyro,    // ... and with the gyro in the sample sets (max with the gyro evidence)
+  kDetectRss,             // root-sum-square of the four magnetometer evidences instead of the max
+  kDetectMax,             // the largest of the four instead
   kDetectSingleNormDip,   // baseline: sensor 0 alone, norm off > 10 % or dip off > 10°
   kDetectPaperRho,        // baseline: the paper's ρ alone, min over sensors and axes < 0.5, ungated
   kDetectorCount
 };
 const char* bench_detector_name(int d);
+// The detector index of a name above (-1: none).
+int bench_detector_from_name(const char* name);
 
 struct DetectionBenchOptions {
   std::uint64_t seed = 1;   // runs use seed, seed+1, ...
@@ -41,6 +46,9 @@ struct DetectionBenchOptions {
   // "true": the simulator's static errors are calibrated out exactly (what a
   // good calibration leaves: the dynamic bias and noise); "none": raw sensors.
   bool calibrate = true;
+  // true: the platform is known level (a ground robot): the sample sets carry
+  // no accelerometer and every evidence takes +z as down.
+  bool level = false;
   // The fusion config the detector runs with (sensor count, mounting,
   // positions and reference field are set per scenario from the geometry
   // and the scene); initialised to skewmag_fusion_config_default.

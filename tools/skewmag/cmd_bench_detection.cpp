@@ -21,19 +21,23 @@ void usage(std::FILE* to) {
   std::fprintf(to,
                "usage: skewmag bench-detection [--seed N] [--runs N] [--duration S]\n"
                "         [--scenario NAME]... [--geometry paper|tetrahedron|GEOMETRY_FILE]\n"
-               "         [--disturbed-ut X] [--clean-ut X] [--uncalibrated]\n"
+               "         [--disturbed-ut X] [--clean-ut X] [--uncalibrated] [--level]\n"
                "         [--threshold X] [--norm-tol UT] [--dip-tol DEG] [--gradient-tol UT]\n"
-               "         [--correlation-tol X] [--smoothing N]\n"
-               "         [--check-tp RATE] [--check-fp RATE]\n\n"
+               "         [--correlation-tol X] [--smoothing N] [--gyro-tol DEG]\n"
+               "         [--check-tp RATE] [--check-fp RATE] [--check-detector NAME] [--check-each]\n\n"
                "Simulates each scenario (default: turntable-clean, turntable-magnet,\n"
                "magnet-pass, ferromagnetic, corridor; seed 1, 1 run), runs the library's\n"
                "detector and prints, per scenario and pooled, the true-positive rate\n"
                "(samples whose true disturbance at the platform centre exceeds\n"
                "--disturbed-ut, default 2 uT, that are flagged) and the false-positive rate\n"
                "(samples below --clean-ut, default 1 uT, flagged) for each evidence alone,\n"
-               "the combined flag, and the baselines. Sensors are calibrated with the\n"
-               "simulator's true static errors unless --uncalibrated.\n"
-               "--check-tp/--check-fp: exit 3 unless the pooled combined flag meets them.\n");
+               "the combined flag without and with the simulated gyro in the sample sets\n"
+               "(the gyro column is its evidence alone), and the baselines. Sensors are\n"
+               "calibrated with the simulator's true static errors unless --uncalibrated.\n"
+               "--level: the platform is known level (no accelerometer in the sample sets).\n"
+               "--check-tp/--check-fp: exit 3 unless the pooled flag of --check-detector\n"
+               "(a column name, default combined) meets them; --check-each: every\n"
+               "scenario's, each where it has samples of that class.\n");
 }
 
 bool parse_double(const char* v, double lo, double hi, double* out) {
@@ -60,6 +64,8 @@ int run_bench_detection(int argc, char** argv) {
   sim::DetectionBenchOptions o;
   bool scenarios_given = false;
   double check_tp = -1.0, check_fp = -1.0;
+  int check_detector = sim::kDetectCombined;
+  bool check_each = false;
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
     const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
@@ -70,6 +76,9 @@ int run_bench_detection(int argc, char** argv) {
       return 0;
     } else if (!std::strcmp(a, "--uncalibrated")) {
       o.calibrate = false;
+      continue;
+    } else if (!std::strcmp(a, "--level")) {
+      o.level = true;
       continue;
     } else if (!std::strcmp(a, "--seed")) {
       char* end = nullptr;
@@ -104,6 +113,13 @@ int run_bench_detection(int argc, char** argv) {
       ok = parse_double(v, 1e-9, 1e9, &o.config.gradient_tolerance_ut);
     } else if (!std::strcmp(a, "--correlation-tol")) {
       ok = parse_double(v, 1e-9, 1.0, &o.config.correlation_tolerance);
+    } else if (!std::strcmp(a, "--gyro-tol")) {
+      ok = parse_double(v, 1e-9, 180.0, &o.config.gyro_heading_tolerance_deg);
+    } else if (!std::strcmp(a, "--check-detector")) {
+      ok = v != nullptr && (check_detector = sim::bench_detector_from_name(v)) >= 0;
+    } else if (!std::strcmp(a, "--check-each")) {
+      check_each = true;
+      continue;
     } else if (!std::strcmp(a, "--smoothing")) {
       ok = parse_long(v, 1, 1000, &n);
       o.config.detect_smoothing = static_cast<uint32_t>(n);
@@ -139,13 +155,14 @@ int run_bench_detection(int argc, char** argv) {
   std::printf("Disturbance detection: TP = flagged among samples with truth > %.2f uT, "
               "FP = flagged among samples with truth < %.2f uT (%%)\n",
               o.disturbed_ut, o.clean_ut);
-  std::printf("geometry %s, seeds %llu..%llu, %s sensors, threshold %g, tolerances norm %g uT, dip %g deg, "
-              "gradient %g uT, correlation %g, smoothing %u\n\n",
+  std::printf("geometry %s, seeds %llu..%llu, %s sensors%s, threshold %g, tolerances norm %g uT, dip %g deg, "
+              "gradient %g uT, correlation %g, gyro %g deg, smoothing %u\n\n",
               o.geometry.c_str(), static_cast<unsigned long long>(o.seed),
               static_cast<unsigned long long>(o.seed + static_cast<std::uint64_t>(o.runs) - 1),
-              o.calibrate ? "calibrated" : "uncalibrated", o.config.detect_threshold,
+              o.calibrate ? "calibrated" : "uncalibrated", o.level ? ", known level (no accelerometer)" : "",
+              o.config.detect_threshold,
               o.config.norm_tolerance_ut, o.config.dip_tolerance_deg, o.config.gradient_tolerance_ut,
-              o.config.correlation_tolerance, o.config.detect_smoothing);
+              o.config.correlation_tolerance, o.config.gyro_heading_tolerance_deg, o.config.detect_smoothing);
   std::printf("%-17s %8s %8s", "scenario", "n>thr", "n<clean");
   for (int d = 0; d < sim::kDetectorCount; ++d) std::printf(" | %-15s", sim::bench_detector_name(d));
   std::printf("\n%-35s", "");
@@ -168,13 +185,24 @@ int run_bench_detection(int argc, char** argv) {
   line("pooled", r.total);
 
   if (check_tp >= 0.0 || check_fp >= 0.0) {
-    const double tp = r.total.tp_rate(sim::kDetectCombined), fp = r.total.fp_rate(sim::kDetectCombined);
-    const bool tp_ok = check_tp < 0.0 || (r.total.disturbed > 0 && tp >= check_tp);
-    const bool fp_ok = check_fp < 0.0 || (r.total.clean > 0 && fp <= check_fp);
-    std::printf("\ncheck: combined TP %.4f (want >= %.4f) %s, FP %.4f (want <= %.4f) %s\n", tp,
-                check_tp < 0 ? 0.0 : check_tp, tp_ok ? "ok" : "FAIL", fp, check_fp < 0 ? 1.0 : check_fp,
-                fp_ok ? "ok" : "FAIL");
-    if (!tp_ok || !fp_ok) return 3;
+    const int d = check_detector;
+    bool all_ok = true;
+    auto check = [&](const std::string& name, const sim::DetectionCounts& c, bool need_both) {
+      const bool tp_ok = check_tp < 0.0 || (c.disturbed == 0 ? !need_both : c.tp_rate(d) >= check_tp);
+      const bool fp_ok = check_fp < 0.0 || (c.clean == 0 ? !need_both : c.fp_rate(d) <= check_fp);
+      char tp[16] = "-", fp[16] = "-";  // "-": no sample of that class
+      if (c.disturbed) std::snprintf(tp, sizeof tp, "%.4f", c.tp_rate(d));
+      if (c.clean) std::snprintf(fp, sizeof fp, "%.4f", c.fp_rate(d));
+      std::printf("check %s %s: TP %s (want >= %.4f) %s, FP %s (want <= %.4f) %s\n", name.c_str(),
+                  sim::bench_detector_name(d), tp, check_tp < 0 ? 0.0 : check_tp, tp_ok ? "ok" : "FAIL", fp,
+                  check_fp < 0 ? 1.0 : check_fp, fp_ok ? "ok" : "FAIL");
+      all_ok = all_ok && tp_ok && fp_ok;
+    };
+    std::printf("\n");
+    if (check_each)
+      for (const auto& s : r.scenarios) check(s.name, s.counts, false);
+    check("pooled", r.total, true);
+    if (!all_ok) return 3;
   }
   return 0;
 }
