@@ -54,6 +54,7 @@ constexpr double kHoldGrowthDegPerS = 5.0;   // σ growth of a held heading (no 
 constexpr double kHoldCoastS = 1.0;      // a held heading follows the last rate this long
 constexpr double kEarthTolUt = 3.0;      // Earth-only consistency for the fallback
 constexpr double kEarthTolDipDeg = 4.0;
+constexpr bool kEarthNeedsConsistent = true;  // the Earth-only heading only on an Earth-like field
 // Without a trustworthy estimate: the correlation heading (flagged
 // unobservable, σ widened) rather than a held one, which on a turning
 // platform without a gyro is worse (docs/compensation.md, measured).
@@ -708,6 +709,7 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
     predict(earth_, dt, true);
     correct(earth_, in, c_pl, true);
     ++earth_.age;
+    earth_.turned += std::fabs(earth_.x(1)) * dt;
   }
   // Selection: the smallest accumulated NIS among those old enough, with
   // hysteresis so that two near-equal filters do not alternate.
@@ -801,8 +803,17 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
       gradient = std::fmax(gradient, (dipole_field_ut(m, q.transpose() * pos_[k] - s) - centre).norm());
   }
   const bool separable = use_earth_ || d0 < kTrackedUt || gradient >= std::fmax(kGradientUt, kGradientShare * d0);
-  const bool turned_enough = use_earth_ || h.turned >= kMinTurnRad;
-  const bool fit_ok = h.score <= kFitScore && sigma_deg <= kSigmaMaxDeg && separable && turned_enough;
+  // The Earth-only model needs the turn too: the sensors' offsets, which it
+  // estimates, separate from the heading only by rotation (the corridor's
+  // straight start: 10–12° off against the correlation's 3.5°).
+  const bool turned_enough = h.turned >= kMinTurnRad;
+  // The Earth-only model claims "no disturbance": where the field does not
+  // look like the Earth's (norm, dip, spread, detector) a disturbance it
+  // cannot see is there (the corridor's weak floor dipoles: uniform over the
+  // board), and its heading is no better than the correlation heading.
+  // A hypothesis whose source is negligible here makes the same claim.
+  const bool earth_claim_ok = !(use_earth_ || d0 < kTrackedUt) || earth_consistent || !kEarthNeedsConsistent;
+  const bool fit_ok = h.score <= kFitScore && sigma_deg <= kSigmaMaxDeg && separable && turned_enough && earth_claim_ok;
   if (!fit_ok) {
     fallback(earth_consistent);
     return;
