@@ -84,9 +84,12 @@ TEST(GyroAiding, HoldsTheHeadingThroughAFlaggedInterval) {
   Bench b(0.8);
   for (int i = 0; i < 6000; ++i) b.step(false, 0.0);
   const double sigma_before = b.g.heading_sigma_deg();
-  // 60 s of a magnet that turns the magnetic heading by 35°, flagged.
+  // 60 s of a magnet that turns the magnetic heading by 35°, flagged, and
+  // stated as that uncertain (stage 5's σ on magnet-left is 17-22° against
+  // errors of 16-19°).
   double worst = 0.0;
   skewmag_output o{};
+  b.fused_sigma_deg = 20.0;
   for (int i = 0; i < 6000; ++i) {
     o = b.step(true, 35.0);
     worst = std::fmax(worst, std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)));
@@ -100,6 +103,7 @@ TEST(GyroAiding, HoldsTheHeadingThroughAFlaggedInterval) {
   EXPECT_LT(std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)), 3.0 * o.heading_sigma_deg + 0.5);
   // Clean again: the magnetometer corrects once it has stayed clean for the
   // settle time, and the source is the fusion again.
+  b.fused_sigma_deg = 1.0;
   for (int i = 0; i < 90; ++i) ASSERT_EQ(b.step(false, 0.0).heading_source, SKEWMAG_HEADING_GYRO);
   for (int i = 0; i < 20; ++i) o = b.step(false, 0.0);
   EXPECT_EQ(o.heading_source, SKEWMAG_HEADING_FUSION);
@@ -252,6 +256,48 @@ TEST(GyroAiding, AHeadingThatSaysNothingIsNotAMeasurement) {
   skewmag_output o{};
   for (int i = 0; i < 1000; ++i) o = b.step(true, 2.0);
   EXPECT_LT(std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)), 3.0);
+}
+
+TEST(GyroAiding, IsHandedBackWhenTheFlaggedHeadingKeepsDisagreeing) {
+  // A trusted heading 20° wrong (a tracker lock that was not) pulls ψ away;
+  // then the field is flagged, right, and states a small σ. d cannot explain
+  // a 20° disagreement for long: within kHandBackS ψ follows the field again
+  // (the Gauss-Markov prior alone would take about kFlaggedTauS).
+  Bench b(0.0);
+  for (int i = 0; i < 3000; ++i) b.step(false, 0.0);
+  for (int i = 0; i < 3000; ++i) b.step(false, 20.0);  // refused, then recovered to it
+  ASSERT_GT(std::fabs(wrap_err(b.g.heading_deg(), b.yaw)), 15.0);
+  b.fused_sigma_deg = 1.5;
+  skewmag_output o{};
+  static_assert(sf::GyroAiding::kHandBackS <= 5.0, "the 7 s below");
+  for (int i = 0; i < 700; ++i) o = b.step(true, 0.0);
+  EXPECT_LT(std::fabs(wrap_err(o.magnetic_heading_deg, b.yaw)), 3.0);
+}
+
+TEST(GyroAiding, TheTrackersHeadingThroughADisturbanceDoesNotTeachTheBias) {
+  // METHOD_DIPOLE's compensated heading while DISTURBED corrects ψ, but its
+  // errors wander with a σ that does not show it: b stays where it was.
+  Bench b(0.0);
+  for (int i = 0; i < 3000; ++i) b.step(false, 0.0);
+  const double b0 = b.g.bias_dps();
+  sf::GyroAiding& g = b.g;
+  for (int i = 0; i < 2000; ++i) {
+    skewmag_sample_set in;
+    std::memset(&in, 0, sizeof in);
+    in.struct_size = sizeof in;
+    in.sensor_count = 3;
+    in.has_gyro = 1;
+    b.t += kDt;
+    in.t = b.t;
+    skewmag_output o;
+    std::memset(&o, 0, sizeof o);
+    o.status = SKEWMAG_OUT_HEADING_VALID | SKEWMAG_OUT_DISTURBED;
+    o.heading_source = SKEWMAG_HEADING_DIPOLE;
+    o.heading_sigma_deg = 1.0;
+    o.magnetic_heading_deg = std::fmod(b.yaw + 0.3 * i * kDt + 360.0, 360.0);  // drifting at 0.3°/s
+    g.update(in, o, 1.0);
+  }
+  EXPECT_NEAR(g.bias_dps(), b0, 1e-12);
 }
 
 // ---- through the C API ------------------------------------------------------

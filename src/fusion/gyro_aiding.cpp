@@ -32,7 +32,7 @@ void GyroAiding::reset() {
   for (auto& row : p_)
     for (double& v : row) v = 0.0;
   flagged_deg_ = sd_prev_ = kFlaggedFloorDeg;
-  refused_s_ = flag_refused_s_ = 0.0;
+  refused_s_ = flag_refused_s_ = outlier_s_ = 0.0;
   clean_s_ = 0.0;
   was_trusted_ = false;
   ever_trusted_ = false;
@@ -112,7 +112,10 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o, double 
     clean = !(st & SKEWMAG_OUT_UNOBSERVABLE);
     // The tracker's σ is per update and its errors are as correlated in time
     // as the fused heading's, so it scales R the way 1° scales r_mag_.
-    if (sigma_in > 1.0) r = r_mag_ * sigma_in * sigma_in;
+    // Through a disturbance its σ is the model's, often optimistic: at least
+    // kDipoleSigmaFloorDeg.
+    const double sd = (st & SKEWMAG_OUT_DISTURBED) ? std::fmax(sigma_in, kDipoleSigmaFloorDeg) : sigma_in;
+    if (sd > 1.0) r = r_mag_ * sd * sd;
   } else if (o.heading_source == SKEWMAG_HEADING_FUSION) {
     clean = !(st & SKEWMAG_OUT_DISTURBED);
   }
@@ -244,6 +247,23 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o, double 
       }
     }
     if (!(valid && clean)) refused_s_ = 0.0;  // a refusal counts toward recovery only while called clean
+    // The flagged heading keeps disagreeing with ψ by more than its own σ
+    // allows (kOutlierSigma of it, whether d took the difference or the gate
+    // refused it): ψ, not the field, is the suspect (a wrong trusted heading
+    // before, a wrong bias): hand ψ back to it.
+    const double apart = wrap180(z - psi_deg_);
+    if (measured && !trusted && std::fabs(apart) > kOutlierSigma * flagged_deg_) {
+      if ((outlier_s_ += dt) >= kHandBackS) {
+        psi_deg_ = wrap_deg(z);
+        p_[0][0] += apart * apart;
+        d_deg_ = 0.0;
+        p_[0][1] = p_[1][0] = p_[0][2] = p_[2][0] = p_[1][2] = p_[2][1] = 0.0;
+        p_[2][2] = flagged_deg_ * flagged_deg_;
+        outlier_s_ = 0.0;
+      }
+    } else {
+      outlier_s_ = 0.0;
+    }
   }
   t_last_ = in.t;
   rate_last_dps_ = rate;

@@ -40,6 +40,12 @@ class GyroAiding {
   // The same gate for a flagged heading: d takes the disturbance's slow
   // changes, a jump beyond this is its onset (which the stated σ lags).
   static constexpr double kFlaggedGateDeg = 3.0;
+  // The least σ of the tracker's compensated heading through a disturbance.
+  static constexpr double kDipoleSigmaFloorDeg = 4.0;
+  // A flagged heading apart from ψ by more than kOutlierSigma × its flagged
+  // σ for kHandBackS: ψ is handed back to it.
+  static constexpr double kOutlierSigma = 3.0;
+  static constexpr double kHandBackS = 5.0;
   // Flagged headings refused this long in a row re-open d.
   static constexpr double kFlaggedReopenS = 1.0;
   // Refusals while the detector says clean before the heading is re-seeded.
@@ -126,6 +132,7 @@ class GyroAiding {
   double sd_prev_ = kFlaggedFloorDeg;      // σ of d at the previous update
   double refused_s_ = 0.0;  // refused corrections while the detector said clean
   double flag_refused_s_ = 0.0;  // refused flagged measurements in a row
+  double outlier_s_ = 0.0;       // how long z − ψ has been beyond kOutlierSigma
   double clean_s_ = 0.0;    // how long the correction source has been clean and valid
   bool was_trusted_ = false;  // the previous update's heading was trusted
   bool ever_trusted_ = false;  // a trusted heading corrected ψ since the start
