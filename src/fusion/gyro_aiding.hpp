@@ -1,26 +1,32 @@
 // Stage 4 of Fusion::update: gyroscope aiding. An error-state Kalman filter
 // over the magnetic heading ψ, the bias b of the rate about the vertical (the
-// gyro's z bias when level) and the disturbance d of the magnetic heading the
-// earlier stages offer, z = ψ + d + v. The gyro propagates ψ on every sample
-// set that carries one; how much z may correct it is what d's model says:
+// gyro's z bias when level) and the disturbance d of the magnetic heading z
+// the earlier stages offer: z = ψ + d + v. The gyro propagates ψ on every
+// sample set that carries one; how much z may correct it is d's model:
 //   - trusted (the configured method's heading with SKEWMAG_OUT_DISTURBED
 //     clear, or METHOD_DIPOLE's compensated heading without
-//     SKEWMAG_OUT_UNOBSERVABLE, clean for kSettleS): d is held near zero
-//     (kTrustedSigmaDeg), z corrects ψ and b;
+//     SKEWMAG_OUT_UNOBSERVABLE, valid for kSettleS without a break): d is
+//     held near zero (kTrustedSigmaDeg), z corrects ψ and b. The tracker's
+//     heading through a disturbance counts at least kDipoleSigmaFloorDeg and
+//     teaches b nothing (a "consider" state: its errors wander for seconds).
 //   - flagged (any other valid heading, never a HELD one): d is a
 //     Gauss-Markov process as large as the heading's own σ says
-//     (kFlaggedGain × heading_sigma_deg, at least kFlaggedFloorDeg),
-//     decorrelating with time (kFlaggedTauS) and with the platform's turn
-//     (kTurnDecorrelationDeg). d absorbs the disturbance; ψ is pulled back to
-//     z only as its propagated σ grows past d's, so the stage never drifts far
-//     from the magnetometers; and while the platform is still, a steady
-//     disturbance leaves z's rate to teach the bias.
-// A trusted correction that disagrees with the prediction by more than
-// kGateDeg plus kGateSigma of its σ is refused (a disturbance the detector
-// missed); only while the detector keeps saying "clean" for kRecoveryS
-// seconds of refusals is the heading re-seeded from the magnetic one (the
-// gyro, not the field, is then the suspect). Fixed size, no allocation,
-// double arithmetic (a few dozen operations per update).
+//     (kFlaggedGain × its stated σ, at least kFlaggedFloorDeg; for the fused
+//     heading stage 5's σ, which Fusion::update passes in), decorrelating
+//     with time (kFlaggedTauS) and with the platform's turn
+//     (kTurnDecorrelationDeg). d absorbs the disturbance, ψ is pulled to z
+//     only as its own σ outgrows d's, and a steady disturbance leaves z's
+//     rate to teach b. A heading stated beyond kMaxFlaggedSigmaDeg is no
+//     measurement. One that stays apart from ψ by more than kOutlierSigma
+//     of its σ for kHandBackS gets ψ back (ψ, not the field, is the suspect).
+// Innovations are gated (kGateDeg / kFlaggedGateDeg + kGateSigma σ): the
+// detector lags a disturbance's onset and the stated σ does too. Only while
+// the detector keeps saying "clean" for kRecoveryS seconds of refusals is
+// the heading re-seeded from the magnetic one. The filter starts from the
+// first usable heading (METHOD_DIPOLE: a trusted one, or a flagged one after
+// kTrackerWaitS); the first trusted heading after a flagged start re-seeds
+// ψ. Fixed size, no allocation, double arithmetic (about a hundred
+// operations per update).
 #pragma once
 
 #include <cstdint>
@@ -32,16 +38,16 @@ namespace skewmag::fusion {
 
 class GyroAiding {
  public:
-  // Innovation gate: refused beyond kGateDeg + kGateSigma·√P_ψψ. Not in σ of
-  // the innovation: R stands for correlated errors and would open the gate
-  // wide enough for any disturbance.
+  // Innovation gate: refused beyond kGateDeg + kGateSigma·√var(ψ + d). Not in
+  // σ of the innovation: R stands for correlated errors and would open the
+  // gate wide enough for any disturbance.
   static constexpr double kGateDeg = 10.0;
   static constexpr double kGateSigma = 3.0;
   // The same gate for a flagged heading: d takes the disturbance's slow
   // changes, a jump beyond this is its onset (which the stated σ lags).
   static constexpr double kFlaggedGateDeg = 3.0;
   // The least σ of the tracker's compensated heading through a disturbance.
-  static constexpr double kDipoleSigmaFloorDeg = 4.0;
+  static constexpr double kDipoleSigmaFloorDeg = 3.5;
   // A flagged heading apart from ψ by more than kOutlierSigma × its flagged
   // σ for kHandBackS: ψ is handed back to it.
   static constexpr double kOutlierSigma = 3.0;
