@@ -669,6 +669,10 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
                        std::fabs(dip - incl_rad_) < kEarthTolDipDeg * kDeg;
   }
 
+  // The tracker's own test, before the detector's verdict is folded in: the
+  // Earth-only claim below rests on it alone (the detector's other evidence,
+  // e.g. the sensors' correlations, flags the uncalibrated clean turntable).
+  const bool field_earth_like = earth_consistent;
   if (in.detector_known) earth_consistent = earth_consistent && !in.detector_disturbed;
 
   if (nv < 2) {
@@ -808,11 +812,11 @@ void DipoleTracker::update(const DipoleInput& in, DipoleResult& out) {
   // straight start: 10–12° off against the correlation's 3.5°).
   const bool turned_enough = h.turned >= kMinTurnRad;
   // The Earth-only model claims "no disturbance": where the field does not
-  // look like the Earth's (norm, dip, spread, detector) a disturbance it
+  // look like the Earth's (norm, dip, spread) a disturbance it
   // cannot see is there (the corridor's weak floor dipoles: uniform over the
   // board), and its heading is no better than the correlation heading.
   // A hypothesis whose source is negligible here makes the same claim.
-  const bool earth_claim_ok = !(use_earth_ || d0 < kTrackedUt) || earth_consistent || !kEarthNeedsConsistent;
+  const bool earth_claim_ok = !(use_earth_ || d0 < kTrackedUt) || field_earth_like || !kEarthNeedsConsistent;
   const bool fit_ok = h.score <= kFitScore && sigma_deg <= kSigmaMaxDeg && separable && turned_enough && earth_claim_ok;
   if (!fit_ok) {
     fallback(earth_consistent);
