@@ -222,11 +222,11 @@ SKEWMAG_API skewmag_status skewmag_geomag_apply_declination(const skewmag_geomag
  * (field->total_nt / 1000) and reference_inclination_deg (so the detector's
  * norm and dip evidence and the dipole tracker know the Earth's field);
  * nothing else in *config changes. The config must be 1.1-sized or larger
- * (older ones lack the reference fields: use
+ * (1.0 ones lack the reference fields: use
  * skewmag_geomag_apply_declination). Errors: ERR_NULL, ERR_STRUCT_SIZE,
  * ERR_NOT_FINITE, ERR_OUT_OF_RANGE (declination outside [-180, 180],
  * inclination outside [-90, 90] or a total field outside [1, 200] µT).
- * On error nothing is written. No allocation. Since 1.1. */
+ * On error nothing is written. No allocation. Since 1.2. */
 SKEWMAG_API skewmag_status skewmag_geomag_apply_field(const skewmag_geomag_field *field,
                                                       skewmag_fusion_config *config);
 

@@ -84,11 +84,11 @@ extern "C" {
 /* The version this header describes. The ABI major is SKEWMAG_VERSION_MAJOR;
  * it equals the number in the SONAME (libskewmag.so.1). */
 #define SKEWMAG_VERSION_MAJOR 1
-#define SKEWMAG_VERSION_MINOR 1
+#define SKEWMAG_VERSION_MINOR 2
 #define SKEWMAG_VERSION_PATCH 0
 #define SKEWMAG_VERSION_NUMBER \
   (SKEWMAG_VERSION_MAJOR * 10000 + SKEWMAG_VERSION_MINOR * 100 + SKEWMAG_VERSION_PATCH)
-#define SKEWMAG_VERSION_STRING "1.1.0"
+#define SKEWMAG_VERSION_STRING "1.2.0"
 
 /* The version of the library actually loaded, as SKEWMAG_VERSION_NUMBER.
  * A host may check skewmag_version() / 10000 == SKEWMAG_VERSION_MAJOR and
@@ -695,6 +695,7 @@ typedef struct skewmag_api {
   skewmag_status (*geomag_apply_declination)(const skewmag_geomag_field *field, skewmag_fusion_config *config);
   /* since 1.1 (present when struct_size covers them) */
   skewmag_status (*fusion_config_default_sized)(skewmag_fusion_config *config, size_t size);
+  /* since 1.2 */
   skewmag_status (*geomag_apply_field)(const skewmag_geomag_field *field, skewmag_fusion_config *config);
 } skewmag_api;
 

@@ -100,6 +100,7 @@ static const skewmag_api kApiV1 = {
     skewmag_geomag_apply_declination,
     // since 1.1
     skewmag_fusion_config_default_sized,
+    // since 1.2
     skewmag_geomag_apply_field,
 };
 

@@ -73,6 +73,9 @@ double gyro_noise_dps_rthz;
 double gyro_bias_walk_dps_rts;
 double gyro_bias_sigma_dps;
 double gyro_mag_sigma_deg;
+uint32_t detect_gyro;
+uint32_t reserved4;
+double gyro_heading_tolerance_deg;
 } skewmag_fusion_config;
 skewmag_status skewmag_fusion_config_default_sized(skewmag_fusion_config *config,
 size_t size);
@@ -125,6 +128,7 @@ uint32_t evidence_mask;
 skewmag_heading_source heading_source;
 double source_position_m[3];
 double source_moment_am2[3];
+double evidence_gyro;
 } skewmag_output;
 typedef struct skewmag_fusion_s skewmag_fusion;
 skewmag_status skewmag_fusion_size(const skewmag_fusion_config *config,
@@ -605,6 +609,7 @@ CONSTANTS = {'SKEWMAG_AK8963_ADDR_MAX': 15,
  'SKEWMAG_EVIDENCE_COUNT': 4,
  'SKEWMAG_EVIDENCE_DIP': 1,
  'SKEWMAG_EVIDENCE_GRADIENT': 2,
+ 'SKEWMAG_EVIDENCE_MASK_GYRO': 16,
  'SKEWMAG_EVIDENCE_NORM': 0,
  'SKEWMAG_FIELD_LIMIT_UT': 10000.0,
  'SKEWMAG_GEOMAG_BLACKOUT_ZONE': 1,
@@ -637,10 +642,10 @@ CONSTANTS = {'SKEWMAG_AK8963_ADDR_MAX': 15,
  'SKEWMAG_SAMPLE_OVERFLOW': 2,
  'SKEWMAG_SAMPLE_STALE': 4,
  'SKEWMAG_VERSION_MAJOR': 1,
- 'SKEWMAG_VERSION_MINOR': 1,
- 'SKEWMAG_VERSION_NUMBER': 10100,
+ 'SKEWMAG_VERSION_MINOR': 2,
+ 'SKEWMAG_VERSION_NUMBER': 10200,
  'SKEWMAG_VERSION_PATCH': 0,
- 'SKEWMAG_VERSION_STRING': '1.1.0',
+ 'SKEWMAG_VERSION_STRING': '1.2.0',
  'SKEWMAG_WINDOW_MAX': 256,
  'SKEWMAG_WINDOW_MIN': 2,
  'SKEWMAG_WINDOW_PAPER_LONG': 50,
