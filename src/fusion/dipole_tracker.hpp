@@ -9,11 +9,13 @@
 // field of a point dipole of moment m at s, both fixed in L (so a magnet
 // fixed in the room stays put while the platform turns and its rotation
 // samples the source from many points). A bank of extended Kalman filters
-// over x = [ψ, ψ̇, s, m] runs side by side, each started from a coarse grid of
-// (position, heading) hypotheses whose moment follows by linear least
+// over x = [ψ, ψ̇, s, m, v, b_k] runs side by side, each started from a coarse
+// grid of (position, heading) hypotheses whose moment follows by linear least
 // squares; the filter with the smallest accumulated normalised innovation
-// gives the heading. Half the bank lets the source move (position process
-// noise), for a magnet carried past.
+// gives the heading. Three kinds of source share the bank: permanent and
+// fixed in the room, permanent and moving (constant velocity v: a magnet
+// carried past), and induced (soft iron magnetised by the Earth's field, so
+// m = µ·B̂_e, one scalar).
 //
 // Fixed-size Eigen types only; update() never allocates. The grid search runs
 // at the start, when the innovations say the model broke (a source appeared
