@@ -210,7 +210,7 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o, double 
         // The tracker's compensated heading through a disturbance corrects ψ
         // but does not teach b: its errors wander for seconds with a σ that
         // does not show it (b is a "consider" state then, Joseph form below).
-        const bool consider_b = o.heading_source == SKEWMAG_HEADING_DIPOLE && (st & SKEWMAG_OUT_DISTURBED) && true;
+        const bool consider_b = o.heading_source == SKEWMAG_HEADING_DIPOLE && (st & SKEWMAG_OUT_DISTURBED);
         const double k[3] = {ph[0] / s, consider_b ? 0.0 : ph[1] / s, ph[2] / s};
         psi_deg_ = wrap_deg(psi_deg_ + k[0] * nu);
         bias_dps_ += k[1] * nu;  // P_ψb < 0 carries the sign of ψ̇ = rate − b
