@@ -319,8 +319,8 @@ typedef struct skewmag_fusion_config {
    * 1° correlated over 0.5 s at 100 Hz; docs/gyro.md). */
   double gyro_mag_sigma_deg;
   /* ---- since 1.2: the gyro evidence of the detector (docs/detection.md),
-   * on the sample sets that carry a rate (has_gyro), whatever gyro_aiding
-   * says. The gyro integrates the heading; a line (offset and gyro bias),
+   * on the sample sets that carry a rate (has_gyro) while gyro_aiding is 1
+   * (gyro_aiding 0 ignores the gyro altogether). The gyro integrates the heading; a line (offset and gyro bias),
    * fitted over about 60 s to the magnetometer heading's difference from it
    * on the sets the other evidence calls clean, predicts that difference; a
    * disturbance across the magnetic meridian, which changes neither norm nor
