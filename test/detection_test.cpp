@@ -354,9 +354,11 @@ struct GyroRun {
   double disturbed_flag_rate = 0.0;
   double disturbed_norm_dip = 0.0;   // largest norm/dip evidence in the disturbed stretch
 };
-GyroRun turntable_cross_meridian(bool with_gyro, bool detect_gyro, double gyro_bias_dps = 0.0) {
+GyroRun turntable_cross_meridian(bool with_gyro, bool detect_gyro, double gyro_bias_dps = 0.0,
+                                 bool gyro_aiding = true) {
   Bench b;
   b.config().detect_gyro = detect_gyro ? 1u : 0u;
+  b.config().gyro_aiding = gyro_aiding ? 1u : 0u;
   b.create();
   GyroRun r;
   const double rate_dps = 30.0, dt = 0.01;
@@ -405,6 +407,11 @@ TEST(Detection, GyroSeesTheCrossMeridianDisturbanceNormAndDipMiss) {
   const GyroRun off = turntable_cross_meridian(true, false);
   EXPECT_FALSE(off.gyro_computed_clean);
   EXPECT_LT(off.disturbed_flag_rate, 0.01);
+
+  // gyro_aiding 0 ignores the gyro altogether, the detector's use of it too.
+  const GyroRun ignored = turntable_cross_meridian(true, true, 0.0, false);
+  EXPECT_FALSE(ignored.gyro_computed_clean);
+  EXPECT_LT(ignored.disturbed_flag_rate, 0.01);
 }
 
 TEST(Detection, GyroBiasIsLearntNotFlagged) {

@@ -68,7 +68,8 @@ void Detector::init(const Settings& s) {
   alpha_corr_ = 1.0 / static_cast<double>(s.window);
   alpha_recent_ = s.window >= 4 ? 4.0 / static_cast<double>(s.window) : 1.0;
   motion_min_var_ = kMotionMinStd * kMotionMinStd;
-  detect_gyro_ = s.detect_gyro;
+  // gyro_aiding 0 means the library ignores the gyro altogether.
+  detect_gyro_ = s.detect_gyro && s.gyro_aiding;
   inv_gyro_tol_ = 1.0 / s.gyro_heading_tolerance_deg;
   reset();
 }
