@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -94,9 +95,18 @@ int run_bench_accuracy(int argc, char** argv) {
   std::printf("%-22s | %-21s | %-21s\n", "", "No Perturbation", "With Perturbation");
   std::printf("%-22s | %10s %10s | %10s %10s\n", "Heading Estimation", "ours", "paper", "ours", "paper");
   std::printf("-----------------------+-----------------------+----------------------\n");
-  for (std::size_t m = 0; m < methods.size(); ++m)
-    std::printf("%-22s | %10.2f %10.2f | %10.2f %10.2f\n", methods[m].label, r.clean[m].rmse_deg(),
-                methods[m].paper_clean_deg, r.perturbed[m].rmse_deg(), methods[m].paper_perturbed_deg);
+  // Methods beyond the paper have no Table II figure: a dash, not "nan".
+  auto paper = [](double v, char* buf, std::size_t n) {
+    if (std::isnan(v)) std::snprintf(buf, n, "%10s", "-");
+    else std::snprintf(buf, n, "%10.2f", v);
+    return buf;
+  };
+  for (std::size_t m = 0; m < methods.size(); ++m) {
+    char pc[32], pp[32];
+    std::printf("%-22s | %10.2f %s | %10.2f %s\n", methods[m].label, r.clean[m].rmse_deg(),
+                paper(methods[m].paper_clean_deg, pc, sizeof pc), r.perturbed[m].rmse_deg(),
+                paper(methods[m].paper_perturbed_deg, pp, sizeof pp));
+  }
   std::printf("\nPer scenario (RMSE / max |error|, degrees; disturbance |B| at p: rms / max, uT):\n");
   std::printf("%-17s %13s", "scenario", "disturbance");
   for (const auto& m : methods) std::printf(" | %-20.20s", m.label);
