@@ -3,7 +3,7 @@
 # the tests, not part of the C ABI.
 add_library(skewmag_sim STATIC
   physics.cpp sensor_model.cpp motion.cpp scenario.cpp bench.cpp plot.cpp allan.cpp scenario_calibration.cpp
-  bench_detection.cpp ahrs_baseline.cpp)
+  bench_detection.cpp ahrs_baseline.cpp gradient_budget.cpp)
 target_link_libraries(skewmag_sim PUBLIC skewmag_internal PRIVATE skewmag_warnings)
 
 # test/CMakeLists.txt links tests with skewmag_internal only; the tests of
