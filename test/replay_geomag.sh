@@ -49,6 +49,7 @@ refused --lat 10 --lon 10
 refused --lat 10 --lon 10 --date 2027-01-01 --declination 2
 refused --lat 10 --lon 10 --date 2027-01-01 --reference-field 50 --inclination 60
 refused --lat 91 --lon 10 --date 2027-01-01
+refused --lat 10 --lon 10 --date 2027-01-01 --height 2000
 refused --lat 10 --lon 10 --date 2027-02-30
 if "$cli" replay log.csv --method correlation --summary --lat 10 --lon 10 --date 2031-01-01 2> err.txt; then
   echo "a date outside the model was accepted"; exit 1

@@ -120,12 +120,15 @@ int run_replay(int argc, char** argv) {
     } else if (!std::strcmp(a, "--lat") || !std::strcmp(a, "--lon") || !std::strcmp(a, "--height")) {
       const char* v = value(a);
       if (!v) return 2;
+      // The ranges skewmag_geomag_evaluate accepts.
       const bool lat = !std::strcmp(a, "--lat"), lon = !std::strcmp(a, "--lon");
-      const double lim = lat ? 90.0 : lon ? 360.0 : 1000.0;
-      double* to = lat ? &place.latitude_deg : lon ? &place.longitude_deg : &place.height_km;
-      if (!io::parse_double(v, lat || lon ? -lim : SKEWMAG_GEOMAG_MIN_HEIGHT_KM, lim, to)) {
-        std::fprintf(stderr, "skewmag replay: %s wants %s in [%g, %g], not '%s'\n", a, lat || lon ? "degrees" : "km",
-                     lat || lon ? -lim : SKEWMAG_GEOMAG_MIN_HEIGHT_KM, lim, v);
+      double lo = SKEWMAG_GEOMAG_MIN_HEIGHT_KM, hi = SKEWMAG_GEOMAG_MAX_HEIGHT_KM;
+      double* to = &place.height_km;
+      if (lat) lo = -90.0, hi = 90.0, to = &place.latitude_deg;
+      if (lon) lo = -360.0, hi = 360.0, to = &place.longitude_deg;
+      if (!io::parse_double(v, lo, hi, to)) {
+        std::fprintf(stderr, "skewmag replay: %s wants %s in [%g, %g], not '%s'\n", a,
+                     lat || lon ? "degrees" : "km", lo, hi, v);
         return 2;
       }
       (lat ? lat_given : lon ? lon_given : place_option) = true;
