@@ -58,9 +58,10 @@ if(TARGET skewmag_cli)
     --scenario turntable-clean --scenario turntable-magnet --scenario magnet-pass --scenario ferromagnetic
     --check-tp 0.95 --check-fp 0.02 --check-each)
   set_tests_properties(cli.bench_detection PROPERTIES TIMEOUT 120)
-  # The corridor (seed 1, 150 s, 1 s): the gyro evidence lifts the combined
-  # flag from 86 % to 92 % TP at 0.7 % FP (docs/detection.md); fails without it.
+  # The corridor against the targets themselves, over seeds 1..15 (150 s
+  # each, 3 s): the combined flag with the gyro, 96.2 % TP at 1.1 % FP
+  # (docs/detection.md); without the gyro it is 89 % and fails.
   add_test(NAME cli.bench_detection_corridor COMMAND skewmag_cli bench-detection --scenario corridor
-    --check-detector combined+gyro --check-tp 0.90 --check-fp 0.02)
+    --runs 15 --check-detector combined+gyro --check-tp 0.95 --check-fp 0.02)
   set_tests_properties(cli.bench_detection_corridor PROPERTIES TIMEOUT 120)
 endif()

@@ -165,7 +165,7 @@ TEST(Detection, UniformOffsetShowsInNormNotGradient) {
   b.create();
   skewmag_output o{};
   for (int i = 0; i < 100; ++i) o = b.step_uniform(earth_platform(10.0));
-  EXPECT_NEAR(o.evidence[SKEWMAG_EVIDENCE_NORM], (kF - 40.0) / 1.0, 0.5);
+  EXPECT_NEAR(o.evidence[SKEWMAG_EVIDENCE_NORM], (kF - 40.0) / b.config().norm_tolerance_ut, 0.5);
   EXPECT_LT(o.evidence[SKEWMAG_EVIDENCE_GRADIENT], 1.0);
   EXPECT_TRUE(o.status & SKEWMAG_OUT_DISTURBED);
 }
@@ -187,9 +187,37 @@ TEST(Detection, TiltIsDipOnlyWithoutGravity) {
     skewmag_output o{};
     for (int i = 0; i < 100; ++i) o = b.step_uniform(earth_platform(0.0, 20.0));
     // Assumed level, the dip of a field pitched 20° at heading 0 reads 84.4°.
-    EXPECT_NEAR(o.evidence[SKEWMAG_EVIDENCE_DIP], 20.0 / 2.0, 0.5);
+    EXPECT_NEAR(o.evidence[SKEWMAG_EVIDENCE_DIP], 20.0 / b.config().dip_tolerance_deg, 0.5);
     EXPECT_TRUE(o.status & SKEWMAG_OUT_DISTURBED);
   }
+}
+
+// A level robot drives straight for 10 s, then takes a 3 s U-turn at 1 rad/s
+// and 0.5 m/s: 0.5 m/s² of centripetal acceleration towards the turn's
+// centre (to its right, +y in FRD) tilts the accelerometer's vertical by 3°
+// in a clean field. Without a gyro that reads as a dip of the field; with
+// one the attitude filter stops listening to the accelerometer while the
+// platform turns fast and the dip evidence stays small.
+double worst_dip_in_turn(bool with_gyro) {
+  Bench b;
+  b.create();
+  const double dt = 0.01, w = 1.0, a_c = 0.5;
+  double yaw = 20.0, worst = 0.0;
+  for (int i = 0; i < 1600; ++i) {
+    const bool turning = i >= 1000 && i < 1314;
+    const double rate = turning ? w : 0.0;
+    const double accel[3] = {0.0, turning ? a_c : 0.0, -9.80665};
+    const double gyro[3] = {0.0, 0.0, rate};
+    const skewmag_output o = b.step_uniform(earth_platform(yaw), accel, with_gyro ? gyro : nullptr);
+    yaw += rate * dt / kDeg;
+    if (turning) worst = std::fmax(worst, o.evidence[SKEWMAG_EVIDENCE_DIP]);
+  }
+  return worst;
+}
+
+TEST(Detection, ATurnsCentripetalAccelerationIsNotADipWithAGyro) {
+  EXPECT_GT(worst_dip_in_turn(false), 1.0) << "the accelerometer alone is tilted by 3°";
+  EXPECT_LT(worst_dip_in_turn(true), 0.5);
 }
 
 TEST(Detection, StillPlatformGivesNoCorrelationEvidence) {
@@ -263,14 +291,14 @@ TEST(Detection, DefaultsAndBadSettingsRefused) {
   skewmag_fusion_config_default(&c);
   EXPECT_EQ(c.detection, 1u);
   EXPECT_EQ(c.detect_threshold, 1.0);
-  EXPECT_EQ(c.norm_tolerance_ut, 1.0);
-  EXPECT_EQ(c.dip_tolerance_deg, 2.0);
+  EXPECT_EQ(c.norm_tolerance_ut, 1.2);
+  EXPECT_EQ(c.dip_tolerance_deg, 1.75);
   EXPECT_EQ(c.gradient_tolerance_ut, 0.7);
   EXPECT_EQ(c.correlation_tolerance, 0.9);
   EXPECT_EQ(c.detect_smoothing, 5u);
   EXPECT_EQ(c.reserved2, 0u);
   EXPECT_EQ(c.detect_gyro, 1u);
-  EXPECT_EQ(c.gyro_heading_tolerance_deg, 5.0);
+  EXPECT_EQ(c.gyro_heading_tolerance_deg, 6.0);
   EXPECT_EQ(c.reserved4, 0u);
   EXPECT_EQ(skewmag_fusion_config_check(&c), SKEWMAG_OK);
 
@@ -317,7 +345,7 @@ TEST(Detection, OlderConfigSizeGetsDetectorDefaults) {
   skewmag_fusion_config got;
   got.struct_size = sizeof got;
   ASSERT_EQ(skewmag_fusion_get_config(f, &got), SKEWMAG_OK);
-  EXPECT_EQ(got.norm_tolerance_ut, 1.0);
+  EXPECT_EQ(got.norm_tolerance_ut, 1.2);
   EXPECT_EQ(got.detect_smoothing, 5u);
   skewmag_fusion_destroy(f);
 }
@@ -336,14 +364,14 @@ TEST(Detection, Config11SizeGetsGyroEvidenceDefaults) {
   got.struct_size = sizeof got;
   ASSERT_EQ(skewmag_fusion_get_config(f, &got), SKEWMAG_OK);
   EXPECT_EQ(got.detect_gyro, 1u);
-  EXPECT_EQ(got.gyro_heading_tolerance_deg, 5.0);
+  EXPECT_EQ(got.gyro_heading_tolerance_deg, 6.0);
   skewmag_fusion_destroy(f);
 }
 
 // A turntable at 30 °/s with a gyro; the Earth's field turns in the platform
-// frame. From 20 s a far (uniform) 3 µT source east of the sensors rotates
-// the horizontal field by about 8° without changing norm or dip (by 0.1 µT
-// and 0.2°): only the gyro can tell. A lasting offset like this one is
+// frame. From 20 s a far (uniform) 4 µT source east of the sensors rotates
+// the horizontal field by about 11° without changing norm or dip (by 0.2 µT
+// and 0.3°): only the gyro can tell. A lasting offset like this one is
 // flagged at its onset and learnt by the line within a few seconds (the
 // line learns on what the other evidence calls clean; docs/detection.md).
 struct GyroRun {
@@ -369,9 +397,17 @@ GyroRun turntable_cross_meridian(bool with_gyro, bool detect_gyro, double gyro_b
     const double yaw = 20.0 + rate_dps * dt * i;
     Vec f = earth_platform(yaw);
     const bool disturbed = i >= 2000;
-    if (disturbed) f = f + 3.0 * Vec{std::sin(yaw * kDeg), std::cos(yaw * kDeg), 0.0};  // NED east
+    if (disturbed) f = f + 4.0 * Vec{std::sin(yaw * kDeg), std::cos(yaw * kDeg), 0.0};  // NED east
     const skewmag_output o = b.step_uniform(f, acc, with_gyro ? gyro : nullptr);
     EXPECT_TRUE(all_finite(o) && std::isfinite(o.evidence_gyro));
+    // The score: norm, dip and gyro in quadrature (one field departure),
+    // gradient and correlation each on their own.
+    const double* e = o.evidence;
+    const double field = std::sqrt(e[SKEWMAG_EVIDENCE_NORM] * e[SKEWMAG_EVIDENCE_NORM] +
+                                   e[SKEWMAG_EVIDENCE_DIP] * e[SKEWMAG_EVIDENCE_DIP] +
+                                   o.evidence_gyro * o.evidence_gyro);
+    EXPECT_DOUBLE_EQ(o.disturbance_score, std::fmax(field, std::fmax(e[SKEWMAG_EVIDENCE_GRADIENT],
+                                                                     e[SKEWMAG_EVIDENCE_CORRELATION])));
     const bool computed = (o.evidence_mask & SKEWMAG_EVIDENCE_MASK_GYRO) != 0;
     if (!computed) {
       EXPECT_EQ(o.evidence_gyro, 0.0);

@@ -85,10 +85,10 @@ extern "C" {
  * it equals the number in the SONAME (libskewmag.so.1). */
 #define SKEWMAG_VERSION_MAJOR 1
 #define SKEWMAG_VERSION_MINOR 2
-#define SKEWMAG_VERSION_PATCH 0
+#define SKEWMAG_VERSION_PATCH 1
 #define SKEWMAG_VERSION_NUMBER \
   (SKEWMAG_VERSION_MAJOR * 10000 + SKEWMAG_VERSION_MINOR * 100 + SKEWMAG_VERSION_PATCH)
-#define SKEWMAG_VERSION_STRING "1.2.0"
+#define SKEWMAG_VERSION_STRING "1.2.1"
 
 /* The version of the library actually loaded, as SKEWMAG_VERSION_NUMBER.
  * A host may check skewmag_version() / 10000 == SKEWMAG_VERSION_MAJOR and
@@ -277,9 +277,13 @@ typedef struct skewmag_fusion_config {
   /* ---- since 1.1: the detector's tolerances (docs/detection.md says how
    * the defaults were calibrated). Each evidence is its deviation divided by
    * its tolerance, so 1 = at tolerance. All finite and > 0. */
-  /* |mean calibrated field| − reference_field_ut, µT. Default 1. */
+  /* |mean calibrated field| − reference_field_ut, µT. Default 1.2 (1 before
+   * 1.2.1). */
   double norm_tolerance_ut;
-  /* Dip of the mean field − reference_inclination_deg, degrees. Default 2. */
+  /* Dip of the mean field − reference_inclination_deg, degrees; with a gyro
+   * in the sample set, the smaller of the dips against the accelerometer's
+   * vertical and against the gyro-propagated one. Default 1.75 (2 before
+   * 1.2.1). */
   double dip_tolerance_deg;
   /* RMS over the sensors of their (smoothed) difference from the sensors'
    * mean field vector, µT: the residual of a uniform-field fit. Default 0.7. */
@@ -330,8 +334,10 @@ typedef struct skewmag_fusion_config {
   uint32_t detect_gyro;
   uint32_t reserved4;          /* must be 0 */
   /* The departure (smoothed over detect_smoothing samples), degrees, that
-   * counts as 1; (0, 180]. Default 5 (about 1.8 µT across the meridian
-   * where the horizontal field is 21 µT). */
+   * counts as 1; (0, 180]. Default 6 (about 2.2 µT across the meridian
+   * where the horizontal field is 21 µT; 5 before 1.2.1). It adds in
+   * quadrature with the norm and dip evidence: the three are the components
+   * of one field departure. */
   double gyro_heading_tolerance_deg;
 } skewmag_fusion_config;
 
@@ -474,7 +480,9 @@ typedef struct skewmag_output {
   double heading_sigma_deg;
   /* How strongly the evidence says the field is not the Earth's alone:
    * 0 = consistent with the Earth's field; SKEWMAG_OUT_DISTURBED is set above
-   * the configured detect_threshold (docs/detection.md). 0 when detection is off. */
+   * the configured detect_threshold (docs/detection.md): the largest of
+   * √(norm² + dip² + gyro²), gradient and correlation (before 1.2.1 the gyro
+   * evidence counted on its own). 0 when detection is off. */
   double disturbance_score;
   /* Each evidence on its own, scaled so that 1 is its tolerance; 0 where
    * evidence_mask says it was not available (no reference, no positions...). */
@@ -491,7 +499,7 @@ typedef struct skewmag_output {
   /* The gyro evidence (skewmag_fusion_config.detect_gyro), scaled so that 1
    * is gyro_heading_tolerance_deg; 0 unless evidence_mask has
    * SKEWMAG_EVIDENCE_MASK_GYRO (no gyro in the set, no clean reference yet,
-   * steeply tilted...). Counted in disturbance_score like evidence[]. */
+   * steeply tilted...). Counted in disturbance_score with norm and dip. */
   double evidence_gyro;
 } skewmag_output;
 

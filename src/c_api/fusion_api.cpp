@@ -383,8 +383,8 @@ void config_defaults(skewmag_fusion_config* config) {
   skewmag_mounting_preset_rotations(SKEWMAG_MOUNTING_PAPER, 3, config->mounting);
   config->detection = 1;
   config->detect_threshold = 1.0;
-  config->norm_tolerance_ut = 1.0;
-  config->dip_tolerance_deg = 2.0;
+  config->norm_tolerance_ut = 1.2;
+  config->dip_tolerance_deg = 1.75;
   config->gradient_tolerance_ut = 0.7;
   config->correlation_tolerance = 0.9;
   config->detect_smoothing = 5;
@@ -394,7 +394,7 @@ void config_defaults(skewmag_fusion_config* config) {
   config->gyro_bias_sigma_dps = 1.0;
   config->gyro_mag_sigma_deg = 10.0;
   config->detect_gyro = 1;
-  config->gyro_heading_tolerance_deg = 5.0;
+  config->gyro_heading_tolerance_deg = 6.0;
 }
 }  // namespace
 

@@ -31,11 +31,19 @@ constexpr double kGyroFitMinVarS2 = 2.0;
 constexpr double kGyroFitMaxGapS = 120.0;
 // A gap or a step back in time breaks the integration.
 constexpr double kGyroMaxStepS = 1.0;
-// The vertical's attitude filter: the accelerometer's time constant. A tilt
-// error ε turns the magnetometer heading by about tan(I)·ε, so the raw
-// accelerometer (noise, a robot's turns) is not good enough; 5, 10 and 20 s
-// measured on the corridor, 10 best (docs/detection.md).
-constexpr double kDownTimeS = 10.0;
+// The vertical's attitude filter. The accelerometer pulls it with this time
+// constant while the platform turns slower than kTurnGateDps, and not at all
+// while it turns faster: a turn at ω with speed v adds ω·v of centripetal
+// acceleration, a tilt of ω·v/g, which is 0.5° at 10°/s and 0.5 m/s (the
+// corridor's U-turns, 57°/s, tilt the accelerometer by 3°). Between turns
+// the short time constant keeps the vertical on the accelerometer's and lets
+// the integral learn the gyro's horizontal bias within seconds; through a
+// turn the gyro carries it. A tilt error ε turns ψ_mag by about tan(I)·ε
+// (×2.1 in Munich). Measured on the corridor (seeds 1..3, tilt rms against
+// the true vertical): the accelerometer 0.96°, this filter 0.65°, the
+// previous one (10 s, no gate) 1.32°; τ 0.5..2 s and gates 5..40°/s alike.
+constexpr double kDownTimeS = 1.0;
+constexpr double kTurnGateDps = 10.0;
 // ψ̇ = ω·down only while the platform is not steeply tilted (cos 60°).
 constexpr double kMinDownZ = 0.5;
 // Below this horizontal field (µT) the magnetometer heading means nothing.
@@ -98,13 +106,12 @@ void Detector::gyro_restart() {
   departure_primed_ = false;
 }
 
-// A disturbance across the magnetic meridian rotates the field about the
-// vertical: norm and dip stay, the magnetometer heading turns and the gyro
-// does not. Its departure from the gyro-propagated heading is the evidence;
-// the offset between the two (the gyro's start and bias) is learnt on the
-// sets the other evidence calls clean, so a sustained disturbance does not
-// teach the reference itself.
-void Detector::gyro_evidence(const DetectorInput& in, const double mean[3], bool clean, DetectorResult& out) {
+// The vertical, from a small attitude filter run first on every set with a
+// rate, so that the dip evidence and the gyro heading both read it. Sets
+// vertical_ok_ and vertical_dt_ (0 on the set that (re)starts it).
+void Detector::track_vertical(const DetectorInput& in) {
+  vertical_ok_ = false;
+  vertical_dt_ = 0.0;
   double d_now[3] = {0.0, 0.0, 1.0};
   if (in.accel) {
     const double an =
@@ -120,6 +127,7 @@ void Detector::gyro_evidence(const DetectorInput& in, const double mean[3], bool
     last_clean_t_ = in.t;
     for (int i = 0; i < 3; ++i) down_[i] = d_now[i];
     gyro_rate_dps_ = (in.gyro[0] * down_[0] + in.gyro[1] * down_[1] + in.gyro[2] * down_[2]) * kRadToDeg;
+    vertical_ok_ = true;
     return;
   }
   gyro_t_ = in.t;
@@ -127,10 +135,12 @@ void Detector::gyro_evidence(const DetectorInput& in, const double mean[3], bool
   // on one vector): the gyro turns it (a fixed direction seen from the body
   // moves as ḋ = −ω × d), the accelerometer pulls it back through a
   // proportional rate (time constant kDownTimeS) and an integral one that
-  // learns the gyro's bias about the horizontal axes; a sustained linear
-  // acceleration (a robot's turn) then tilts it far less than it tilts the
-  // accelerometer.
-  const double kp = 1.0 / kDownTimeS, ki = 0.25 * kp * kp;
+  // learns the gyro's bias about the horizontal axes; both stop while the
+  // platform turns fast (kTurnGateDps), so a turn's centripetal acceleration
+  // does not tilt it.
+  const double turn_dps =
+      std::fabs(in.gyro[0] * down_[0] + in.gyro[1] * down_[1] + in.gyro[2] * down_[2]) * kRadToDeg;
+  const double kp = turn_dps < kTurnGateDps ? 1.0 / kDownTimeS : 0.0, ki = 0.25 * kp * kp;
   const double err[3] = {down_[1] * d_now[2] - down_[2] * d_now[1], down_[2] * d_now[0] - down_[0] * d_now[2],
                          down_[0] * d_now[1] - down_[1] * d_now[0]};  // d × a: rotates d towards a
   double w[3];
@@ -155,6 +165,19 @@ void Detector::gyro_evidence(const DetectorInput& in, const double mean[3], bool
     gyro_primed_ = false;
     return;
   }
+  vertical_ok_ = true;
+  vertical_dt_ = dt;
+}
+
+// A disturbance across the magnetic meridian rotates the field about the
+// vertical: norm and dip stay, the magnetometer heading turns and the gyro
+// does not. Its departure from the gyro-propagated heading is the evidence;
+// the offset between the two (the gyro's start and bias) is learnt on the
+// sets the other evidence calls clean, so a sustained disturbance does not
+// teach the reference itself.
+void Detector::gyro_evidence(const DetectorInput& in, const double mean[3], bool clean, DetectorResult& out) {
+  if (!vertical_ok_ || !(vertical_dt_ > 0.0)) return;
+  const double dt = vertical_dt_;
   // ψ̇ = ω·down (the rate about the vertical), trapezoidal.
   const double rate = (in.gyro[0] * down_[0] + in.gyro[1] * down_[1] + in.gyro[2] * down_[2]) * kRadToDeg;
   gyro_psi_deg_ = wrap180(gyro_psi_deg_ + 0.5 * (gyro_rate_dps_ + rate) * dt);
@@ -249,6 +272,8 @@ void Detector::update(const DetectorInput& in, DetectorResult& out) {
   if (n > 0)
     for (double& m : mean) m /= n;
   const double mean_norm = std::sqrt(mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2]);
+  vertical_ok_ = false;
+  if (detect_gyro_ && in.gyro) track_vertical(in);
 
   // Norm and dip (Section II: a clean field has the model's intensity and
   // inclination). The mean of the sensors is the field at their centroid
@@ -261,20 +286,35 @@ void Detector::update(const DetectorInput& in, DetectorResult& out) {
       if (an > 0.0)
         for (int i = 0; i < 3; ++i) down[i] = -in.accel[i] / an;
     }
-    double s = (mean[0] * down[0] + mean[1] * down[1] + mean[2] * down[2]) / mean_norm;
-    s = s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s);
-    const double dip_dev = std::asin(s) * kRadToDeg - inclination_deg_;
+    // With a gyro there are two verticals that fail differently: a robot's
+    // turn (0.5 m/s² centripetal in the corridor's U-turns) tilts the
+    // accelerometer's by 3°, which alone put the dip over its tolerance on
+    // clean sets (corridor seed 4: 22 % FP); the filter's drifts with the
+    // gyro's horizontal bias while it turns fast for long (the turntable's
+    // 12 s ramps: with it alone, magnet-pass FP 0.3 → 3.4 %). A disturbance
+    // moves both dips alike, so the smaller deviation is the evidence.
+    auto dip_of = [&](const double* dw) {
+      double s = (mean[0] * dw[0] + mean[1] * dw[1] + mean[2] * dw[2]) / mean_norm;
+      s = s > 1.0 ? 1.0 : (s < -1.0 ? -1.0 : s);
+      return std::asin(s) * kRadToDeg - inclination_deg_;
+    };
+    const double dip_dev = dip_of(down);
+    const double dip_filt = vertical_ok_ ? dip_of(down_) : dip_dev;
     const double norm_dev = mean_norm - reference_ut_;
     if (!primed_) {
       norm_dev_ut_ = norm_dev;
       dip_dev_deg_ = dip_dev;
+      dip_filt_deg_ = dip_filt;
       primed_ = true;
     } else {
       norm_dev_ut_ = ema(norm_dev_ut_, norm_dev, alpha_);
       dip_dev_deg_ = ema(dip_dev_deg_, dip_dev, alpha_);
+      dip_filt_deg_ = ema(dip_filt_deg_, dip_filt, alpha_);
     }
+    if (!vertical_ok_) dip_filt_deg_ = dip_dev_deg_;
     out.evidence[SKEWMAG_EVIDENCE_NORM] = std::fabs(norm_dev_ut_) * inv_tol_[SKEWMAG_EVIDENCE_NORM];
-    out.evidence[SKEWMAG_EVIDENCE_DIP] = std::fabs(dip_dev_deg_) * inv_tol_[SKEWMAG_EVIDENCE_DIP];
+    out.evidence[SKEWMAG_EVIDENCE_DIP] =
+        std::fmin(std::fabs(dip_dev_deg_), std::fabs(dip_filt_deg_)) * inv_tol_[SKEWMAG_EVIDENCE_DIP];
     out.evidence_mask |= (1u << SKEWMAG_EVIDENCE_NORM) | (1u << SKEWMAG_EVIDENCE_DIP);
   }
 
@@ -346,13 +386,14 @@ void Detector::update(const DetectorInput& in, DetectorResult& out) {
     }
   }
 
-  // The score: norm and dip are two views of one vector, the mean field
-  // against the cone of Earth fields of intensity F and inclination I, so
-  // they add in quadrature (with the default tolerances, 1 µT and 2° ≈ 1.7 µT
-  // across the field, that is roughly the distance to the cone); gradient and
-  // correlation answer other failure modes (a near source, a sensor pulled
-  // away), so one strong witness suffices: the largest of the three.
-  // docs/detection.md compares this with the plain max and the root-sum-square.
+  // The score: norm, dip and the gyro heading are three views of one vector,
+  // the mean field's departure from the Earth's: along it, across it in the
+  // magnetic meridian, across the meridian (1.2 µT, 1.75° ≈ 1.5 µT and 6° ≈
+  // 2.2 µT with the defaults in Munich), so they add in quadrature, the
+  // length of that vector in tolerances; gradient and correlation answer
+  // other failure modes (a near source, a sensor pulled away), so one strong
+  // witness suffices: the largest. docs/detection.md compares this with the
+  // plain max and the root-sum-square of all.
   for (int i = 0; i < 4; ++i)
     if (!std::isfinite(out.evidence[i])) {
       out.evidence[i] = 0.0;
@@ -365,11 +406,11 @@ void Detector::update(const DetectorInput& in, DetectorResult& out) {
   if (out.evidence[SKEWMAG_EVIDENCE_GRADIENT] > score) score = out.evidence[SKEWMAG_EVIDENCE_GRADIENT];
   if (out.evidence[SKEWMAG_EVIDENCE_CORRELATION] > score) score = out.evidence[SKEWMAG_EVIDENCE_CORRELATION];
   if (!std::isfinite(score)) score = 0.0;
-  // The gyro evidence is one more witness; it learns its reference on the
-  // sets the others call clean.
+  // The gyro evidence learns its reference on the sets the others call clean.
   if (detect_gyro_ && in.gyro && n > 0) {
     gyro_evidence(in, mean, !(score > threshold_), out);
-    if (out.evidence_gyro > score) score = out.evidence_gyro;
+    const double field = std::sqrt(norm_dip * norm_dip + out.evidence_gyro * out.evidence_gyro);
+    if (field > score) score = field;
   }
   out.score = score;
   out.disturbed = score > threshold_;

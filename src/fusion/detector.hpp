@@ -2,12 +2,13 @@
 // Earth's alone (issue 9), from what three or more separated, calibrated
 // sensors give beyond the paper's correlation statistic:
 //   norm         | |b̄| − F |                      b̄ the mean calibrated field
-//   dip          | asin(b̄·down/|b̄|) − I |        down from the accelerometer or level
+//   dip          | asin(b̄·down/|b̄|) − I |        down: accelerometer, attitude filter (the smaller) or level
 //   gradient     rms_k |b_k − b̄| (smoothed)      a uniform field's residual
 //   correlation  1 − min ρ_k over moving axes    the paper's joint correlation (Eq. 14)
 //   gyro         | ψ_mag − ψ_gyro − fit |          heading departure from the gyro's
 // each divided by its tolerance (1 = at tolerance), and the score,
-// max(√(norm² + dip²), gradient, correlation, gyro). Fixed size, allocation-free, never NaN (docs/detection.md).
+// max(√(norm² + dip² + gyro²), gradient, correlation). Fixed size,
+// allocation-free, never NaN (docs/detection.md).
 #pragma once
 
 #include <cstdint>
@@ -46,6 +47,7 @@ class Detector {
  private:
   // The gyro evidence; `clean`: the other evidence's score is within threshold.
   void gyro_evidence(const DetectorInput& in, const double mean[3], bool clean, DetectorResult& out);
+  void track_vertical(const DetectorInput& in);
   void gyro_restart();
 
   bool enabled_ = false;
@@ -67,6 +69,7 @@ class Detector {
   bool primed_ = false;
   double norm_dev_ut_ = 0.0;
   double dip_dev_deg_ = 0.0;
+  double dip_filt_deg_ = 0.0;
   double residual_ut_[kMaxSensors][3] = {};
   bool residual_primed_[kMaxSensors] = {};
   // Running mean and variance of the fused direction: is the window moving?
@@ -87,6 +90,8 @@ class Detector {
   double gyro_rate_dps_ = 0.0;      // its rate about the vertical
   double gyro_psi_deg_ = 0.0;       // integrated, wrapped to [−180, 180)
   double down_[3] = {0, 0, 1};      // gravity direction, platform (attitude filter)
+  bool vertical_ok_ = false;        // down_ is this set's vertical
+  double vertical_dt_ = 0.0;        // its step, s (0: the filter (re)started)
   double tilt_bias_[3] = {0, 0, 0}; // its estimate of the gyro bias, rad/s
   double fit_s0_ = 0.0, fit_s1_ = 0.0, fit_s2_ = 0.0, fit_se_ = 0.0, fit_ste_ = 0.0;
   double last_clean_t_ = 0.0;

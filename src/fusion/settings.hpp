@@ -28,13 +28,13 @@ struct Settings {
   double reference_inclination_deg = 0.0;
   bool detection = true;
   double detect_threshold = 1.0;
-  double norm_tolerance_ut = 1.0;
-  double dip_tolerance_deg = 2.0;
+  double norm_tolerance_ut = 1.2;
+  double dip_tolerance_deg = 1.75;
   double gradient_tolerance_ut = 0.7;
   double correlation_tolerance = 0.9;
   int detect_smoothing = 5;
   bool detect_gyro = true;
-  double gyro_heading_tolerance_deg = 5.0;
+  double gyro_heading_tolerance_deg = 6.0;
   // Gyroscope aiding (stage 4, fusion/gyro_aiding.hpp; skewmag.h documents each).
   bool gyro_aiding = true;
   double gyro_noise_dps_rthz = 0.01;
