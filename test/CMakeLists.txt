@@ -52,6 +52,8 @@ if(TARGET skewmag_cli)
   add_test(NAME cli.replay_geomag COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay_geomag.sh
     $<TARGET_FILE:skewmag_cli> ${CMAKE_CURRENT_BINARY_DIR}/replay_geomag)
   set_tests_properties(cli.replay_geomag PROPERTIES SKIP_RETURN_CODE 77)
+  add_test(NAME cli.replay_detection COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay_detection.sh
+    $<TARGET_FILE:skewmag_cli> ${CMAKE_CURRENT_BINARY_DIR}/replay_detection)
   # Disturbance detection against the issue-9 targets on short runs of the
   # turntable scenarios (docs/detection.md): exit 3 when they are missed.
   add_test(NAME cli.bench_detection COMMAND skewmag_cli bench-detection --duration 40

@@ -248,3 +248,31 @@ TEST(SimCalibrationScenario, PerturbedScenariosUncalibratedOursTrue) {
   }
   skewmag_calibration_fit_destroy(fit);
 }
+
+namespace {
+// simulate --calibration-out: the exact static calibration of a standard
+// scenario's chips, in the file's form, inverts their gain and bias.
+TEST(SimCalibrationScenario, ExactCalibrationSetInvertsTheChips) {
+  skewmag::io::Geometry g;
+  skewmag::io::geometry_preset(SKEWMAG_MOUNTING_PAPER, 3, skewmag::io::kDefaultSensorRadiusM, &g);
+  skewmag::sim::SimulationSpec spec;
+  ASSERT_EQ(skewmag::sim::make_scenario("turntable-clean", 4, g, &spec), SKEWMAG_OK);
+  const sc::CalibrationSet set = skewmag::sim::exact_calibration_set(spec, 4);
+  ASSERT_EQ(set.sensors, 3);
+  const skewmag::sim::Vec3 b(20.0, -5.0, 43.0);
+  for (int k = 0; k < 3; ++k) {
+    const sc::SensorCalibration& c = set.sensor[k];
+    EXPECT_EQ(sc::check_sensor_calibration(c), nullptr) << "sensor " << k;
+    const skewmag::sim::Ak8963Model model(spec.mag, 4, static_cast<std::uint64_t>(k));
+    EXPECT_GT((model.gain() - skewmag::sim::Mat3::Identity()).norm(), 1e-4) << "the chip has a gain error";
+    const skewmag::sim::Vec3 m = model.gain() * b + model.static_bias();
+    const skewmag::sim::Vec3 back = c.misalignment * c.soft_iron * (m - c.hard_iron_ut);
+    EXPECT_LT((back - b).norm(), 1e-9) << "sensor " << k;
+  }
+  // And the file round trip keeps it.
+  sc::CalibrationSet read;
+  std::string error;
+  ASSERT_TRUE(sc::parse_calibration(sc::format_calibration(set), &read, &error)) << error;
+  EXPECT_EQ((read.sensor[1].soft_iron - set.sensor[1].soft_iron).norm(), 0.0);
+}
+}  // namespace

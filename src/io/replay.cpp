@@ -133,7 +133,7 @@ void ReplayRowFormat::header(RowWriter& w) const {
   w.text("source_x_m").text("source_y_m").text("source_z_m");
   w.text("moment_x_am2").text("moment_y_am2").text("moment_z_am2");
   w.text("disturbance_score").text("disturbed");
-  w.text("ev_norm").text("ev_dip").text("ev_gradient").text("ev_correlation");
+  w.text("ev_norm").text("ev_dip").text("ev_gradient").text("ev_correlation").text("ev_gyro");
   w.end_row();
 }
 
@@ -158,6 +158,8 @@ void ReplayRowFormat::row(RowWriter& w, const Record& r, const skewmag_output& o
   for (int i = 0; i < SKEWMAG_EVIDENCE_COUNT; ++i)
     if ((o.evidence_mask >> i) & 1u) w.fixed(o.evidence[i], 4);
     else w.empty();
+  if (o.evidence_mask & SKEWMAG_EVIDENCE_MASK_GYRO) w.fixed(o.evidence_gyro, 4);
+  else w.empty();
   w.end_row();
 }
 

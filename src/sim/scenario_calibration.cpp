@@ -223,4 +223,20 @@ void simulate_with_board_errors(const SimulationSpec& spec, std::uint64_t seed,
   }
 }
 
+calibration::CalibrationSet exact_calibration_set(const SimulationSpec& spec, std::uint64_t seed) {
+  calibration::CalibrationSet set;
+  set.sensors = spec.geometry.sensors;
+  set.field_ut = spec.scene.earth.total_ut;
+  for (int k = 0; k < set.sensors; ++k) {
+    const Ak8963Model model(spec.mag, seed, static_cast<std::uint64_t>(k));
+    const Mat3 g = model.gain();
+    const Mat3 w = inverse_sqrt_spd(g * g.transpose());
+    calibration::SensorCalibration& c = set.sensor[k];
+    c.hard_iron_ut = model.static_bias();
+    c.soft_iron = 0.5 * (w + w.transpose());
+    c.misalignment = (c.soft_iron * g).transpose();
+  }
+  return set;
+}
+
 }  // namespace skewmag::sim

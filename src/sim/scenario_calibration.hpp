@@ -65,4 +65,11 @@ void simulate_with_board_errors(const SimulationSpec& spec, std::uint64_t seed,
                                 const CalibrationScenario& scenario, std::uint64_t board_seed,
                                 const RecordSink& sink);
 
+// A standard scenario's chips (make_scenario, seed) have only the AK8963C
+// model's static errors, m = G·B + b: their exact calibration in the file's
+// form, hard_iron = b, soft_iron = (G·Gᵀ)^(-1/2), misalignment =
+// (soft_iron·G)ᵀ, so that misalignment·soft_iron·(m − b) = B. What a perfect
+// fit would find; `skewmag simulate --calibration-out` writes it.
+calibration::CalibrationSet exact_calibration_set(const SimulationSpec& spec, std::uint64_t seed);
+
 }  // namespace skewmag::sim

@@ -46,7 +46,7 @@ void usage(std::FILE* to) {
                "skewmag geomag takes them): the World Magnetic Model gives the declination\n"
                "and the reference field and inclination (not with --declination or\n"
                "--reference-field).\n"
-               "Rows end with disturbance_score,disturbed,ev_norm,ev_dip,ev_gradient,ev_correlation.\n");
+               "Rows end with disturbance_score,disturbed,ev_norm,ev_dip,ev_gradient,ev_correlation,ev_gyro.\n");
 }
 
 void json_string(std::FILE* f, const char* s) {

@@ -11,18 +11,23 @@
 #include "command.hpp"
 #include "io/geometry.hpp"
 #include "sim/scenario.hpp"
+#include "sim/scenario_calibration.hpp"
 
 namespace {
 
 void usage(std::FILE* to) {
   std::fprintf(to,
                "usage: skewmag simulate SCENARIO [--seed N] [--duration S]\n"
-               "                        [--geometry paper|tetrahedron|GEOMETRY_FILE] --out FILE\n"
+               "                        [--geometry paper|tetrahedron|GEOMETRY_FILE]\n"
+               "                        [--calibration-out CAL] --out FILE\n"
                "       skewmag simulate --list\n\n"
                "Simulates three (or the geometry's n) AK8963C magnetometers, a gyroscope and an\n"
                "accelerometer on a platform and writes the dataset format (docs/dataset.md).\n"
                "--seed N (default 1) makes the run reproducible bit for bit; --duration in\n"
-               "seconds (default: the scenario's); --out - writes to stdout.\n\nscenarios:\n");
+               "seconds (default: the scenario's); --out - writes to stdout.\n"
+               "--calibration-out CAL writes the chips' exact static calibration as a\n"
+               "calibration file (docs/calibration.md), what a perfect fit would find, for\n"
+               "`skewmag replay --calibration CAL` (the detector needs calibrated sensors).\n\nscenarios:\n");
   for (const auto& s : skewmag::sim::scenarios())
     std::fprintf(to, "  %-17s %s (default %.0f s)\n", s.name, s.summary, s.default_duration_s);
 }
@@ -47,7 +52,7 @@ bool parse_positive(const char* s, double* v) {
 }
 
 int run_simulate(int argc, char** argv) {
-  std::string scenario, out, geometry = "paper";
+  std::string scenario, out, calibration_out, geometry = "paper";
   std::uint64_t seed = 1;
   double duration = 0.0;
   for (int i = 1; i < argc; ++i) {
@@ -83,6 +88,10 @@ int run_simulate(int argc, char** argv) {
       const char* v = value(a);
       if (!v) return 2;
       geometry = v;
+    } else if (!std::strcmp(a, "--calibration-out")) {
+      const char* v = value(a);
+      if (!v) return 2;
+      calibration_out = v;
     } else if (!std::strcmp(a, "--out")) {
       const char* v = value(a);
       if (!v) return 2;
@@ -138,6 +147,18 @@ int run_simulate(int argc, char** argv) {
   if (st != SKEWMAG_OK) {
     std::fprintf(stderr, "skewmag simulate: cannot write '%s': %s\n", out.c_str(), skewmag_strerror(st));
     return 1;
+  }
+  if (!calibration_out.empty()) {
+    const std::string note = "exact static calibration of skewmag simulate " + scenario + " --seed " +
+                             std::to_string(seed) + " (the AK8963C model's gain and bias)";
+    std::string notes[skewmag::calibration::kFileMaxSensors];
+    notes[0] = note;
+    std::string error;
+    if (!skewmag::calibration::save_calibration_file(
+            calibration_out, skewmag::sim::exact_calibration_set(spec, seed), notes, &error)) {
+      std::fprintf(stderr, "skewmag simulate: %s\n", error.c_str());
+      return 1;
+    }
   }
   return 0;
 }
