@@ -60,6 +60,12 @@ if(TARGET skewmag_cli)
     --scenario turntable-clean --scenario turntable-magnet --scenario magnet-pass --scenario ferromagnetic
     --check-tp 0.95 --check-fp 0.02 --check-each)
   set_tests_properties(cli.bench_detection PROPERTIES TIMEOUT 120)
+  # The same with the calibration the library fits to a hand tumble of the
+  # chips instead of their exact errors (docs/detection.md).
+  add_test(NAME cli.bench_detection_fitted COMMAND skewmag_cli bench-detection --duration 40 --fitted-calibration
+    --scenario turntable-clean --scenario turntable-magnet --scenario magnet-pass --scenario ferromagnetic
+    --check-tp 0.95 --check-fp 0.02 --check-each)
+  set_tests_properties(cli.bench_detection_fitted PROPERTIES TIMEOUT 120)
   # The corridor against the targets themselves, over seeds 1..15 (150 s
   # each, 3 s): the combined flag with the gyro, 96.2 % TP at 1.1 % FP
   # (docs/detection.md); without the gyro it is 89 % and fails.

@@ -2,13 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <string>
+
+#include <unistd.h>
 
 #include <Eigen/LU>
 
+#include "io/dataset.hpp"
 #include "io/geometry.hpp"
 #include "sim/scenario.hpp"
+#include "sim/scenario_calibration.hpp"
 #include "sim/sensor_model.hpp"
+#include "skewmag/calibration.h"
 
 namespace skewmag::sim {
 
@@ -29,6 +37,48 @@ double dip_deg(const Vec3& b, const double* accel) {
   const double n = b.norm();
   if (!(n > 0.0)) return 0.0;
   return std::asin(std::clamp(b.dot(down) / n, -1.0, 1.0)) * kRadToDeg;
+}
+// The library's fit to a 60 s hand tumble of the chips `seed` draws (the
+// calibration scenario with its board errors off: the same chip models as
+// make_scenario's), applied to both fusions.
+skewmag_status apply_fitted_calibration(const io::Geometry& geometry, const EarthField& earth,
+                                        std::uint64_t seed, skewmag_fusion* f, skewmag_fusion* fg) {
+  CalibrationScenario cs = default_calibration_scenario(geometry.sensors);
+  cs.geometry = geometry;
+  cs.earth = earth;
+  cs.hard_iron_ut = cs.soft_iron = cs.misalignment_deg = 0.0;
+  const char* dir = std::getenv("TMPDIR");
+  const std::string log = std::string(dir && *dir ? dir : "/tmp") + "/skewmag-bench-detection-" +
+                          std::to_string(static_cast<long>(getpid())) + "-" + std::to_string(seed) + ".csv";
+  skewmag_status st = simulate_calibration(cs, seed, log.c_str(), nullptr, nullptr);
+  if (st != SKEWMAG_OK) return st;
+  skewmag_calibration_fit_config c;
+  skewmag_calibration_fit_config_default(&c);
+  c.sensor_count = static_cast<uint32_t>(geometry.sensors);
+  c.field_ut = earth.total_ut;
+  c.alignment = SKEWMAG_ALIGNMENT_REFERENCE;
+  for (int k = 0; k < geometry.sensors; ++k) std::memcpy(c.mounting[k], geometry.rotation[k], sizeof c.mounting[k]);
+  skewmag_calibration_fit* fit = nullptr;
+  if ((st = skewmag_calibration_fit_create(&c, &fit)) != SKEWMAG_OK) {
+    std::remove(log.c_str());
+    return st;
+  }
+  io::DatasetReader reader;
+  st = reader.open(log.c_str());
+  io::Record r;
+  while (st == SKEWMAG_OK && reader.next(&r) == SKEWMAG_OK) {
+    const skewmag_sample_set s = io::sample_set_from_record(r, false, false);
+    double ref[3];
+    st = skewmag_calibration_reference_field(r.heading_ref_deg, r.accel_m_s2, earth.total_ut,
+                                             earth.inclination_deg, ref);
+    if (st == SKEWMAG_OK) st = skewmag_calibration_fit_add_set(fit, &s, ref);
+  }
+  std::remove(log.c_str());
+  if (st == SKEWMAG_OK) st = skewmag_calibration_fit_solve(fit);
+  if (st == SKEWMAG_OK) st = skewmag_calibration_fit_apply(fit, f);
+  if (st == SKEWMAG_OK) st = skewmag_calibration_fit_apply(fit, fg);
+  skewmag_calibration_fit_destroy(fit);
+  return st;
 }
 }  // namespace
 
@@ -112,6 +162,7 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
         inv_gain[k] = Mat3::Identity();
         bias[k] = Vec3::Zero();
         if (!o.calibrate) continue;
+        // The exact errors also serve the single-magnetometer baseline.
         const Ak8963Model model(spec.mag, seed, static_cast<std::uint64_t>(k));
         inv_gain[k] = model.gain().inverse();
         bias[k] = model.static_bias();
@@ -121,12 +172,19 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
           cal.hard_iron_ut[i] = bias[k][i];
           for (int j = 0; j < 3; ++j) cal.soft_iron[i * 3 + j] = inv_gain[k](i, j);
         }
+        if (o.fitted) continue;
         if ((st = skewmag_fusion_set_calibration(f, static_cast<uint32_t>(k), &cal)) != SKEWMAG_OK ||
             (st = skewmag_fusion_set_calibration(fg, static_cast<uint32_t>(k), &cal)) != SKEWMAG_OK) {
           skewmag_fusion_destroy(f);
           skewmag_fusion_destroy(fg);
           return st;
         }
+      }
+      if (o.calibrate && o.fitted &&
+          (st = apply_fitted_calibration(geometry, spec.scene.earth, seed, f, fg)) != SKEWMAG_OK) {
+        skewmag_fusion_destroy(f);
+        skewmag_fusion_destroy(fg);
+        return st;
       }
 
       const double ref_f = spec.scene.earth.total_ut, ref_i = spec.scene.earth.inclination_deg;

@@ -46,6 +46,10 @@ struct DetectionBenchOptions {
   // "true": the simulator's static errors are calibrated out exactly (what a
   // good calibration leaves: the dynamic bias and noise); "none": raw sensors.
   bool calibrate = true;
+  // With calibrate: instead of the exact static errors, the calibration the
+  // library fits (skewmag_calibration_fit, reference alignment) to a 60 s
+  // hand tumble of the same chips (simulate_calibration with no board errors).
+  bool fitted = false;
   // true: the platform is known level (a ground robot): the sample sets carry
   // no accelerometer and every evidence takes +z as down.
   bool level = false;

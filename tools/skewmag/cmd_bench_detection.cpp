@@ -21,7 +21,8 @@ void usage(std::FILE* to) {
   std::fprintf(to,
                "usage: skewmag bench-detection [--seed N] [--runs N] [--duration S]\n"
                "         [--scenario NAME]... [--geometry paper|tetrahedron|GEOMETRY_FILE]\n"
-               "         [--disturbed-ut X] [--clean-ut X] [--uncalibrated] [--level]\n"
+               "         [--disturbed-ut X] [--clean-ut X] [--uncalibrated | --fitted-calibration]\n"
+               "         [--level]\n"
                "         [--threshold X] [--norm-tol UT] [--dip-tol DEG] [--gradient-tol UT]\n"
                "         [--correlation-tol X] [--smoothing N] [--gyro-tol DEG]\n"
                "         [--check-tp RATE] [--check-fp RATE] [--check-detector NAME] [--check-each]\n\n"
@@ -33,7 +34,9 @@ void usage(std::FILE* to) {
                "(samples below --clean-ut, default 1 uT, flagged) for each evidence alone,\n"
                "the combined flag without and with the simulated gyro in the sample sets\n"
                "(the gyro column is its evidence alone), and the baselines. Sensors are\n"
-               "calibrated with the simulator's true static errors unless --uncalibrated.\n"
+               "calibrated with the simulator's true static errors unless --uncalibrated;\n"
+               "--fitted-calibration: with what the library fits to a 60 s hand tumble of\n"
+               "the same chips instead (skewmag_calibration_fit, reference alignment).\n"
                "--level: the platform is known level (no accelerometer in the sample sets).\n"
                "--check-tp/--check-fp: exit 3 unless the pooled flag of --check-detector\n"
                "(a column name, default combined) meets them; --check-each: every\n"
@@ -76,6 +79,9 @@ int run_bench_detection(int argc, char** argv) {
       return 0;
     } else if (!std::strcmp(a, "--uncalibrated")) {
       o.calibrate = false;
+      continue;
+    } else if (!std::strcmp(a, "--fitted-calibration")) {
+      o.fitted = true;
       continue;
     } else if (!std::strcmp(a, "--level")) {
       o.level = true;
@@ -138,6 +144,10 @@ int run_bench_detection(int argc, char** argv) {
     }
     ++i;
   }
+  if (!o.calibrate && o.fitted) {
+    std::fprintf(stderr, "skewmag bench-detection: --uncalibrated and --fitted-calibration exclude each other\n");
+    return 2;
+  }
 
   const bool tty = isatty(STDERR_FILENO) != 0;
   sim::DetectionBenchResult r;
@@ -159,7 +169,7 @@ int run_bench_detection(int argc, char** argv) {
               "gradient %g uT, correlation %g, gyro %g deg, smoothing %u\n\n",
               o.geometry.c_str(), static_cast<unsigned long long>(o.seed),
               static_cast<unsigned long long>(o.seed + static_cast<std::uint64_t>(o.runs) - 1),
-              o.calibrate ? "calibrated" : "uncalibrated", o.level ? ", known level (no accelerometer)" : "",
+              !o.calibrate ? "uncalibrated" : o.fitted ? "fitted-calibration" : "exactly calibrated", o.level ? ", known level (no accelerometer)" : "",
               o.config.detect_threshold,
               o.config.norm_tolerance_ut, o.config.dip_tolerance_deg, o.config.gradient_tolerance_ut,
               o.config.correlation_tolerance, o.config.gyro_heading_tolerance_deg, o.config.detect_smoothing);
