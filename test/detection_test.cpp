@@ -73,10 +73,12 @@ class Bench {
   ~Bench() { skewmag_fusion_destroy(f_); }
 
   // One update with per-sensor platform-frame fields b[k] plus 0.3 µT noise.
-  skewmag_output step(const Vec (&b)[3], const double* accel = nullptr, const double* gyro = nullptr) {
+  skewmag_output step(const Vec (&b)[3], const double* accel = nullptr, const double* gyro = nullptr,
+                      uint32_t flags = 0) {
     skewmag_sample_set s{};
     s.struct_size = sizeof s;
     s.sensor_count = 3;
+    for (int k = 0; k < 3; ++k) s.flags[k] = flags;
     s.t = t_;
     t_ += 0.01;
     std::normal_distribution<double> noise(0.0, 0.3);
@@ -99,9 +101,10 @@ class Bench {
     EXPECT_EQ(skewmag_fusion_update(f_, &s, &o), SKEWMAG_OK);
     return o;
   }
-  skewmag_output step_uniform(Vec b, const double* accel = nullptr, const double* gyro = nullptr) {
+  skewmag_output step_uniform(Vec b, const double* accel = nullptr, const double* gyro = nullptr,
+                              uint32_t flags = 0) {
     const Vec all[3] = {b, b, b};
-    return step(all, accel, gyro);
+    return step(all, accel, gyro, flags);
   }
   skewmag_fusion* handle() { return f_; }
 
@@ -448,6 +451,30 @@ TEST(Detection, GyroSeesTheCrossMeridianDisturbanceNormAndDipMiss) {
   const GyroRun ignored = turntable_cross_meridian(true, true, 0.0, false);
   EXPECT_FALSE(ignored.gyro_computed_clean);
   EXPECT_LT(ignored.disturbed_flag_rate, 0.01);
+}
+
+TEST(Detection, GyroHeadingIntegratesAcrossSetsWithoutAReading) {
+  // 0.5 s with every sensor missing while the turntable turns at 30 °/s:
+  // the gyro heading must carry the 15° across the gap, or the magnetometer
+  // heading departs from it by that much once readings return.
+  Bench b;
+  b.create();
+  const double rate_dps = 30.0, dt = 0.01;
+  const double gyro[3] = {0.0, 0.0, rate_dps * kDeg};
+  const double acc[3] = {0.0, 0.0, -9.80665};
+  double worst_after = 0.0;
+  bool computed_after = false;
+  for (int i = 0; i < 2600; ++i) {
+    const bool gap = i >= 2000 && i < 2050;
+    const skewmag_output o = b.step_uniform(earth_platform(20.0 + rate_dps * dt * i), acc, gyro,
+                                            gap ? SKEWMAG_SAMPLE_MISSING : 0u);
+    if (i >= 2050 && (o.evidence_mask & SKEWMAG_EVIDENCE_MASK_GYRO)) {
+      computed_after = true;
+      worst_after = std::fmax(worst_after, o.evidence_gyro);
+    }
+  }
+  EXPECT_TRUE(computed_after);
+  EXPECT_LT(worst_after, 0.5);
 }
 
 TEST(Detection, GyroBiasIsLearntNotFlagged) {

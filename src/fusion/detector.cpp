@@ -272,8 +272,10 @@ void Detector::update(const DetectorInput& in, DetectorResult& out) {
   if (n > 0)
     for (double& m : mean) m /= n;
   const double mean_norm = std::sqrt(mean[0] * mean[0] + mean[1] * mean[1] + mean[2] * mean[2]);
+  // Only with a reading, as gyro_evidence: the two share the time step, and
+  // ψ_gyro integrates across a set without one.
   vertical_ok_ = false;
-  if (detect_gyro_ && in.gyro) track_vertical(in);
+  if (detect_gyro_ && in.gyro && n > 0) track_vertical(in);
 
   // Norm and dip (Section II: a clean field has the model's intensity and
   // inclination). The mean of the sensors is the field at their centroid
