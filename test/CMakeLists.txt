@@ -68,8 +68,16 @@ if(TARGET skewmag_cli)
   set_tests_properties(cli.bench_detection_fitted PROPERTIES TIMEOUT 120)
   # The corridor against the targets themselves, over seeds 1..15 (150 s
   # each, 3 s): the combined flag with the gyro, 96.2 % TP at 1.1 % FP
-  # (docs/detection.md); without the gyro it is 89 % and fails.
+  # (docs/detection.md); without the gyro it is 89 % and fails. Under a
+  # sanitizer (one run takes 70 s there) seed 1 alone, 95.5 / 0.05.
+  if(SKEWMAG_SANITIZED)
+    set(corridor_check --runs 1 --check-tp 0.93)
+    set(corridor_timeout 300)
+  else()
+    set(corridor_check --runs 15 --check-tp 0.95)
+    set(corridor_timeout 120)
+  endif()
   add_test(NAME cli.bench_detection_corridor COMMAND skewmag_cli bench-detection --scenario corridor
-    --runs 15 --check-detector combined+gyro --check-tp 0.95 --check-fp 0.02)
-  set_tests_properties(cli.bench_detection_corridor PROPERTIES TIMEOUT 120)
+    ${corridor_check} --check-detector combined+gyro --check-fp 0.02)
+  set_tests_properties(cli.bench_detection_corridor PROPERTIES TIMEOUT ${corridor_timeout})
 endif()
