@@ -32,6 +32,7 @@ check() {
 }
 check rows.csv calibrated
 check raw.csv uncalibrated
-# An unwritable calibration path is an error, said on stderr.
+# An unwritable calibration path is an error, said on stderr, and no log is written.
 "$cli" simulate turntable-clean --duration 1 --out x.csv --calibration-out no/such/dir/x.cal 2> err.txt && exit 1
 grep -q 'no/such/dir/x.cal' err.txt
+[ ! -e x.csv ]

@@ -281,8 +281,9 @@ typedef struct skewmag_fusion_config {
    * 1.2.1). */
   double norm_tolerance_ut;
   /* Dip of the mean field − reference_inclination_deg, degrees; with a gyro
-   * in the sample set, the smaller of the dips against the accelerometer's
-   * vertical and against the gyro-propagated one. Default 1.75 (2 before
+   * in the sample set (and detect_gyro, gyro_aiding 1), the smaller of the
+   * dips against the accelerometer's vertical and against the
+   * gyro-propagated one. Default 1.75 (2 before
    * 1.2.1). */
   double dip_tolerance_deg;
   /* RMS over the sensors of their (smoothed) difference from the sensors'

@@ -51,7 +51,10 @@ skewmag_status apply_fitted_calibration(const io::Geometry& geometry, const Eart
   const std::string log = std::string(dir && *dir ? dir : "/tmp") + "/skewmag-bench-detection-" +
                           std::to_string(static_cast<long>(getpid())) + "-" + std::to_string(seed) + ".csv";
   skewmag_status st = simulate_calibration(cs, seed, log.c_str(), nullptr, nullptr);
-  if (st != SKEWMAG_OK) return st;
+  if (st != SKEWMAG_OK) {
+    std::remove(log.c_str());
+    return st;
+  }
   skewmag_calibration_fit_config c;
   skewmag_calibration_fit_config_default(&c);
   c.sensor_count = static_cast<uint32_t>(geometry.sensors);
@@ -66,13 +69,14 @@ skewmag_status apply_fitted_calibration(const io::Geometry& geometry, const Eart
   io::DatasetReader reader;
   st = reader.open(log.c_str());
   io::Record r;
-  while (st == SKEWMAG_OK && reader.next(&r) == SKEWMAG_OK) {
+  while (st == SKEWMAG_OK && (st = reader.next(&r)) == SKEWMAG_OK) {
     const skewmag_sample_set s = io::sample_set_from_record(r, false, false);
     double ref[3];
     st = skewmag_calibration_reference_field(r.heading_ref_deg, r.accel_m_s2, earth.total_ut,
                                              earth.inclination_deg, ref);
     if (st == SKEWMAG_OK) st = skewmag_calibration_fit_add_set(fit, &s, ref);
   }
+  if (st == SKEWMAG_ERR_NOT_READY) st = SKEWMAG_OK;  // the end of the data
   std::remove(log.c_str());
   if (st == SKEWMAG_OK) st = skewmag_calibration_fit_solve(fit);
   if (st == SKEWMAG_OK) st = skewmag_calibration_fit_apply(fit, f);

@@ -139,6 +139,18 @@ int run_simulate(int argc, char** argv) {
       {"seed", std::to_string(seed)},
       {"geometry", geometry},
   };
+  // The calibration first: a path that cannot be written leaves no log either.
+  if (!calibration_out.empty()) {
+    std::string notes[skewmag::calibration::kFileMaxSensors];
+    notes[0] = "exact static calibration of skewmag simulate " + scenario + " --seed " + std::to_string(seed) +
+               " (the AK8963C model's gain and bias)";
+    std::string error;
+    if (!skewmag::calibration::save_calibration_file(
+            calibration_out, skewmag::sim::exact_calibration_set(spec, seed), notes, &error)) {
+      std::fprintf(stderr, "skewmag simulate: %s\n", error.c_str());
+      return 1;
+    }
+  }
   const bool tty = isatty(STDERR_FILENO) && out != "-";
   st = skewmag::sim::simulate_to_file(spec, seed, meta, out.c_str(), [tty](double f) {
     if (tty) std::fprintf(stderr, "\rsimulating %3.0f%%", 100.0 * f);
@@ -147,18 +159,6 @@ int run_simulate(int argc, char** argv) {
   if (st != SKEWMAG_OK) {
     std::fprintf(stderr, "skewmag simulate: cannot write '%s': %s\n", out.c_str(), skewmag_strerror(st));
     return 1;
-  }
-  if (!calibration_out.empty()) {
-    const std::string note = "exact static calibration of skewmag simulate " + scenario + " --seed " +
-                             std::to_string(seed) + " (the AK8963C model's gain and bias)";
-    std::string notes[skewmag::calibration::kFileMaxSensors];
-    notes[0] = note;
-    std::string error;
-    if (!skewmag::calibration::save_calibration_file(
-            calibration_out, skewmag::sim::exact_calibration_set(spec, seed), notes, &error)) {
-      std::fprintf(stderr, "skewmag simulate: %s\n", error.c_str());
-      return 1;
-    }
   }
   return 0;
 }
