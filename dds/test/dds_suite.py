@@ -112,9 +112,18 @@ def project(header, rows):
     return [tuple(r[i] for i in keep) for r in rows], [header[i] for i in keep]
 
 
+# A volatile reader that joins a running writer is owed every sample written
+# after the two have matched, and the match completes on each topic on its own
+# schedule. So samples near the join may be missed (once in CI: the second mag
+# sample, 10 ms after the first). Gaps are allowed only this many rows after
+# the first received one; from there on every row must arrive.
+JOIN_SETTLE_ROWS = 20
+
+
 def compare(expected_prefix, got_prefix, topics, mode):
-    """mode 'all': every expected row, in order. 'contiguous': a gap-free run of
-    expected rows ending at the last one. Returns {topic: (first_index, count)}."""
+    """mode 'all': every expected row, in order. 'contiguous' (a late joiner):
+    expected rows in order, gap-free from JOIN_SETTLE_ROWS after the first one
+    received. Returns {topic: (first_index, received, missed_at_join)}."""
     result = {}
     for topic in topics:
         eh, er = read_csv(f"{expected_prefix}.{topic}.csv")
@@ -125,21 +134,28 @@ def compare(expected_prefix, got_prefix, topics, mode):
         check(len(g) > 0, f"{topic}: received samples")
         if mode == "all":
             check(len(g) == len(e), f"{topic}: received {len(g)} of {len(e)} samples")
-            first = 0
+            where = list(range(len(g)))
         else:
             # (stamp_sec, stamp_nanosec) identifies a row (--stamp recorded).
             index = {row[:2]: i for i, row in enumerate(e)}
-            check(g[0][:2] in index, f"{topic}: first received sample is one the fusion produced")
-            first = index[g[0][:2]]
-        bad = [i for i, row in enumerate(g) if first + i >= len(e) or row != e[first + i]]
-        if bad:
-            i = bad[0]
-            exp = e[first + i] if first + i < len(e) else None
-            diff = [names[j] for j in range(len(names)) if exp is None or g[i][j] != exp[j]]
-            check(False, f"{topic}: received row {i} differs from the fusion's row {first + i} in {diff[:8]}")
+            unknown = [i for i, row in enumerate(g) if row[:2] not in index]
+            check(not unknown, f"{topic}: every received sample is one the fusion produced"
+                               + (f" (received row {unknown[0]} is not)" if unknown else ""))
+            where = [index[row[:2]] for row in g]
+        first = where[0]
+        for i, j in enumerate(where):
+            if g[i] != e[j]:
+                diff = [names[k] for k in range(len(names)) if g[i][k] != e[j][k]]
+                check(False, f"{topic}: received row {i} differs from the fusion's row {j} in {diff[:8]}")
+            if i and j <= where[i - 1]:
+                check(False, f"{topic}: received row {i} (fusion row {j}) is out of order")
+            if i and j > where[i - 1] + 1 and j > first + JOIN_SETTLE_ROWS:
+                check(False, f"{topic}: fusion rows {where[i - 1] + 1}..{j - 1} missing, "
+                             f"{j - first} rows after the join")
+        missed = where[-1] - first + 1 - len(g)
         check(True, f"{topic}: {len(g)} samples equal field by field to the fusion's rows "
-                    f"{first}..{first + len(g) - 1}, in order")
-        result[topic] = (first, len(g))
+                    f"{first}..{where[-1]}, in order" + (f", {missed} missed at the join" if missed else ""))
+        result[topic] = (first, len(g), missed)
     return result
 
 
@@ -186,10 +202,11 @@ def case_late_join(c):
     ss = summary(c.text("sub", "out"), "skewmag-dds-sub")
     check(ps["sent"] == 500 and ps["errors"] == 0, "publisher sent all 500 samples")
     check(ss["first_seq"] >= 50, f"the subscriber joined late (first sequence number {ss['first_seq']:.0f})")
-    check(ss["last_seq"] == 499 and ss["gaps"] == 0 and ss["out_of_order"] == 0,
-          "from its first sample on it received every sample to the last, in order")
+    check(ss["last_seq"] == 499 and ss["missing"] <= JOIN_SETTLE_ROWS and ss["out_of_order"] == 0,
+          f"it received the samples to the last, in order ({ss['missing']:.0f} missed at the join)")
     r = compare(log, c.path("got"), ["mag", "heading", "diag"], "contiguous")
-    check(r["diag"][0] == ss["first_seq"] and r["diag"][0] + r["diag"][1] == 500,
+    first, got, missed = r["diag"]
+    check(first == ss["first_seq"] and first + got + missed == 500 and missed == ss["missing"],
           "the diagnostics rows are the fusion's rows first_seq..499")
 
 
@@ -213,9 +230,10 @@ def case_restart(c):
     check(ps["elapsed"] < 6.0 + 0.5, f"the killed reader did not slow the publisher down "
           f"(6 s of data published in {ps['elapsed']:.2f} s; the rest is --linger for acks it never sends)")
     ra = compare(log, c.path("got_a"), ["diag"], "contiguous")
-    check(ra["diag"][0] == 0, "the killed subscriber's rows were correct from sample 0 until it died")
-    check(ss["last_seq"] == 599 and ss["gaps"] == 0 and ss["out_of_order"] == 0,
-          "the restarted subscriber received every sample from its first to the last")
+    check(ra["diag"][0] == 0 and ra["diag"][2] == 0, "the killed subscriber's rows were correct from sample 0 until it died")
+    check(ss["last_seq"] == 599 and ss["missing"] <= JOIN_SETTLE_ROWS and ss["out_of_order"] == 0,
+          f"the restarted subscriber received the samples to the last, in order "
+          f"({ss['missing']:.0f} missed at the join)")
     compare(log, c.path("got_b"), ["mag", "heading", "diag"], "contiguous")
 
 
