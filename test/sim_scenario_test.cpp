@@ -141,6 +141,40 @@ TEST(SimScenario, CorridorStaysBetweenTheWallsAndHeadsAlongItsTrack) {
   EXPECT_NEAR(drive.at(4.0).yaw_rad, az, 0.2);
 }
 
+TEST(SimScenario, CorridorStopsStandsStillBetweenSegmentsAndBrakesAtItsRate) {
+  CorridorPath p;
+  p.stop_accel_m_s2 = 0.5;
+  p.stop_dwell_s = 2.0;
+  CorridorDrive drive(p);
+  // Leg: 32 s at 0.5 m/s plus 1 s lost to the two ramps, then 2 s still.
+  const double leg_end = 16.0 / 0.5 + 0.5 / 0.5;
+  const double az = p.axis_azimuth_deg * kPi / 180;
+  EXPECT_NEAR((drive.position(0.0) - drive.position(1e-3)).norm(), 0.0, 1e-6);  // starts at rest
+  const Vec3 end = drive.position(leg_end + 0.1);
+  EXPECT_EQ((drive.position(leg_end + 1.9) - end).norm(), 0.0);  // stands still
+  EXPECT_NEAR(end.x(), 16.0 * std::cos(az) - (-0.5) * std::sin(az), 1e-9);  // at the leg's end
+  // Standing still it keeps the heading it arrived with.
+  EXPECT_NEAR(std::remainder(drive.at(leg_end + 1.0).yaw_rad - drive.at(leg_end - 0.2).yaw_rad, 2 * kPi), 0.0,
+              0.01);
+  EXPECT_EQ(drive.at(leg_end + 1.0).yaw_rate_rad_s, 0.0);
+  // Speeding up and braking on a leg: 0.5 m/s² along the track.
+  const Vec3 track(std::cos(az), std::sin(az), 0.0);
+  EXPECT_NEAR(drive.at(0.5).accel_ned_m_s2.dot(track), 0.5, 0.02);
+  EXPECT_NEAR(drive.at(leg_end - 0.5).accel_ned_m_s2.dot(track), -0.5, 0.02);
+  // Everywhere: yaw along the motion, the rate its derivative, gentle driving.
+  for (double t = 0.05; t < 170.0; t += 0.37) {
+    const PlatformState st = drive.at(t);
+    const Vec3 v = (drive.position(t + 1e-3) - drive.position(t - 1e-3)) / 2e-3;
+    if (v.norm() > 0.05) {
+      EXPECT_NEAR(std::remainder(std::atan2(v.y(), v.x()) - st.yaw_rad, 2 * kPi), 0.0, 1e-3) << t;
+    }
+    const double d = std::remainder(drive.at(t + 1e-4).yaw_rad - drive.at(t - 1e-4).yaw_rad, 2 * kPi) / 2e-4;
+    EXPECT_NEAR(d, st.yaw_rate_rad_s, 0.01) << t;
+    EXPECT_LT(std::abs(st.yaw_rate_rad_s), 1.05) << t;  // 0.5 m/s on a 0.5 m radius
+    EXPECT_LT(st.accel_ned_m_s2.norm(), 1.2) << t;
+  }
+}
+
 TEST(SimScenario, CorridorDisturbanceIsBuildingSized) {
   SimulationSpec s;
   ASSERT_EQ(make_scenario("corridor", 3, paper(), &s), SKEWMAG_OK);

@@ -77,37 +77,70 @@ PlatformState Turntable::at(double t) const {
   return st;
 }
 
-Vec3 CorridorDrive::position(double t) const {
+double CorridorDrive::segment_length(int segment) const {
+  return segment % 2 == 0 ? p_.length_m : kPi * p_.lane_offset_m;
+}
+
+void CorridorDrive::locate(double t, int* segment, double* d) const {
   const CorridorPath& p = p_;
-  const double leg_s = p.length_m / p.speed_m_s;
-  const double turn_s = kPi * p.lane_offset_m / p.speed_m_s;
-  const double loop_s = 2.0 * (leg_s + turn_s);
+  const double v = p.speed_m_s, acc = p.stop_accel_m_s2;
+  const bool stops = acc > 0.0;
+  // Time on a segment of length len: constant speed, or a trapezoid from
+  // rest to rest (v/a to speed up, the same to brake) and the dwell after.
+  auto duration = [&](double len) { return stops ? len / v + v / acc + p.stop_dwell_s : len / v; };
+  auto distance = [&](double u, double len) {
+    if (!stops) return v * u;
+    const double ramp = v / acc, moving = len / v + ramp;
+    if (u < ramp) return 0.5 * acc * u * u;
+    if (u < moving - ramp) return 0.5 * v * ramp + v * (u - ramp);
+    if (u < moving) return len - 0.5 * acc * (moving - u) * (moving - u);
+    return len;
+  };
+  double loop_s = 0.0;
+  for (int k = 0; k < 4; ++k) loop_s += duration(segment_length(k));
   double u = std::fmod(t, loop_s);
   if (u < 0.0) u += loop_s;
+  int k = 0;
+  while (k < 3 && u >= duration(segment_length(k))) u -= duration(segment_length(k++));
+  *segment = k;
+  *d = distance(u, segment_length(k));
+}
+
+Vec3 CorridorDrive::point(int segment, double d) const {
+  const CorridorPath& p = p_;
   auto weave = [&](double x) {
     return p.weave_amplitude_m * 0.5 * (1.0 - std::cos(2.0 * kPi * x / p.weave_wavelength_m));
   };
+  const double r = p.lane_offset_m, turn = d / (kPi * r) * kPi;
   double x, y;
-  const double r = p.lane_offset_m;
-  if (u < leg_s) {  // out, on the left lane (y = −r), heading along +x
-    x = p.speed_m_s * u;
-    y = -r + weave(x);
-  } else if ((u -= leg_s) < turn_s) {  // U-turn around (L, 0), clockwise seen from above
-    const double a = -0.5 * kPi + (u / turn_s) * kPi;
-    x = p.length_m + r * std::cos(a);
-    y = r * std::sin(a);
-  } else if ((u -= turn_s) < leg_s) {  // back on the right lane (y = +r)
-    x = p.length_m - p.speed_m_s * u;
-    y = r + weave(x);
-  } else {  // U-turn around (0, 0)
-    u -= leg_s;
-    const double a = 0.5 * kPi + (u / turn_s) * kPi;
-    x = r * std::cos(a);
-    y = r * std::sin(a);
+  switch (segment) {
+    case 0:  // out, on the left lane (y = −r), heading along +x
+      x = d;
+      y = -r + weave(x);
+      break;
+    case 1:  // U-turn around (L, 0), clockwise seen from above
+      x = p.length_m + r * std::cos(-0.5 * kPi + turn);
+      y = r * std::sin(-0.5 * kPi + turn);
+      break;
+    case 2:  // back on the right lane (y = +r)
+      x = p.length_m - d;
+      y = r + weave(x);
+      break;
+    default:  // U-turn around (0, 0)
+      x = r * std::cos(0.5 * kPi + turn);
+      y = r * std::sin(0.5 * kPi + turn);
+      break;
   }
   // Corridor frame (x along the axis, y to its right) → NED.
   const double c = std::cos(p.axis_azimuth_deg * kDeg), s = std::sin(p.axis_azimuth_deg * kDeg);
   return Vec3(x * c - y * s, x * s + y * c, 0.0);
+}
+
+Vec3 CorridorDrive::position(double t) const {
+  int k;
+  double d;
+  locate(t, &k, &d);
+  return point(k, d);
 }
 
 PlatformState CorridorDrive::at(double t) const {
@@ -118,6 +151,19 @@ PlatformState CorridorDrive::at(double t) const {
   PlatformState st;
   st.position_m = p0;
   st.accel_ned_m_s2 = (pp - 2.0 * p0 + pm) / (h * h);
+  if (p_.stop_accel_m_s2 > 0.0) {
+    // It stands still at times, so take the yaw from the path's tangent.
+    auto yaw = [&](double tt) {
+      int k;
+      double d;
+      locate(tt, &k, &d);
+      const Vec3 tangent = point(k, d + 1e-4) - point(k, d - 1e-4);
+      return std::atan2(tangent[1], tangent[0]);
+    };
+    st.yaw_rad = yaw(t);
+    st.yaw_rate_rad_s = std::remainder(yaw(t + h) - yaw(t - h), 2.0 * kPi) / (2.0 * h);
+    return st;
+  }
   st.yaw_rad = std::atan2(v[1], v[0]);
   const Vec3 vm = (p0 - pm) / h, vp = (pp - p0) / h;
   double dyaw = std::atan2(vp[1], vp[0]) - std::atan2(vm[1], vm[0]);

@@ -54,15 +54,21 @@ class Turntable : public Motion {
 
 // A robot driving loops in a corridor: out along the corridor axis with a
 // gentle weave, a U-turn, back, a U-turn. Level; p at `height_m` above the
-// floor (the floor is at z = +height_m in NED).
+// floor (the floor is at z = +height_m in NED). With stop_accel_m_s2 > 0
+// it stops after every leg and every U-turn: each starts and ends at rest,
+// speeding up and braking at that rate along its path, and it stands
+// stop_dwell_s between them (straight-line acceleration tilts an
+// accelerometer's vertical as a turn does).
 struct CorridorPath {
   double axis_azimuth_deg = 30.0;  // corridor direction, clockwise from north
   double length_m = 16.0;          // straight leg length (multiple of weave_m)
   double lane_offset_m = 0.5;      // legs at ±this from the axis (U-turn radius)
   double weave_amplitude_m = 0.3;
   double weave_wavelength_m = 8.0;
-  double speed_m_s = 0.5;
+  double speed_m_s = 0.5;           // along the axis on the legs, along the arc in the U-turns
   double height_m = 0.30;
+  double stop_accel_m_s2 = 0.0;     // 0: constant speed, no stops
+  double stop_dwell_s = 0.0;
 };
 
 class CorridorDrive : public Motion {
@@ -74,6 +80,11 @@ class CorridorDrive : public Motion {
   const CorridorPath& path() const { return p_; }
 
  private:
+  // Segments 0..3: leg out, U-turn, leg back, U-turn; d is the distance
+  // parameter along one (axis distance on a leg, arc length in a turn).
+  Vec3 point(int segment, double d) const;
+  void locate(double t, int* segment, double* d) const;
+  double segment_length(int segment) const;
   CorridorPath p_;
 };
 

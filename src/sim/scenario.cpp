@@ -45,6 +45,10 @@ const std::vector<ScenarioInfo>& scenarios() {
        "robot loops a 16 m corridor at 0.5 m/s, 0.30 m above a floor of rebar dipoles (0.5 m grid, "
        "sigma 0.4 A m^2) and wall dipoles (every 3 m, sigma 3 A m^2)",
        150.0, true},
+      {"corridor-stops",
+       "the corridor, stopping 2 s after every leg and U-turn: 0.5 m/s^2 to speed up and to brake "
+       "(tilts the accelerometer's vertical by 2.9 deg), same floor and walls",
+       150.0, true},
       {"magnet-left",
        "turntable; at 30 s a 10 mm NdFeB cube (1.03 A m^2) is put down 0.25 m from p and left there "
        "for 60 s, then taken away (longer than any AHRS's magnetic-rejection timeout)",
@@ -107,8 +111,12 @@ skewmag_status make_scenario(const std::string& name, std::uint64_t seed, const 
     d.speed_m_s = 0.2;
     d.dwell_s = 10.0;
     s.scene.induced.push_back(d);
-  } else if (name == "corridor") {
+  } else if (name == "corridor" || name == "corridor-stops") {
     CorridorPath path;
+    if (name == "corridor-stops") {
+      path.stop_accel_m_s2 = 0.5;
+      path.stop_dwell_s = 2.0;
+    }
     s.motion = std::make_shared<CorridorDrive>(path);
     Rng rng(seed, kSceneStream);
     const double c = std::cos(path.axis_azimuth_deg * kDeg), sn = std::sin(path.axis_azimuth_deg * kDeg);
