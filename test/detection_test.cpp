@@ -223,6 +223,42 @@ TEST(Detection, ATurnsCentripetalAccelerationIsNotADipWithAGyro) {
   EXPECT_LT(worst_dip_in_turn(true), 0.5);
 }
 
+// A level robot heading north (along the magnetic meridian, where a tilt of
+// the vertical moves the dip most) stands `tilt_deg` pitched, then brakes at
+// 0.5 m/s² for 1 s: the accelerometer's vertical tilts 2.9° forward with no
+// rotation the gyro could see. Returns the largest dip evidence while it
+// brakes. `unseen`: the pitch came 15 s before, as a jolt the gyro did not
+// report (rate 0), so the attitude filter first disagrees with the
+// accelerometer and must learn the pitch again.
+double worst_dip_braking(bool with_gyro, double tilt_deg = 0.0) {
+  Bench b;
+  b.create();
+  const double gyro[3] = {0.0, 0.0, 0.0};
+  double worst = 0.0;
+  for (int i = 0; i < 2500; ++i) {
+    const double pitch = i >= 500 ? tilt_deg : 0.0;
+    const bool braking = i >= 2000 && i < 2100;
+    double accel[3];
+    accel_platform(pitch, accel);
+    if (braking) accel[0] -= 0.5;
+    const skewmag_output o = b.step_uniform(earth_platform(0.0, pitch), accel, with_gyro ? gyro : nullptr);
+    if (braking) worst = std::fmax(worst, o.evidence[SKEWMAG_EVIDENCE_DIP]);
+  }
+  return worst;
+}
+
+TEST(Detection, BrakingInAStraightLineIsNotADipWithAGyro) {
+  EXPECT_GT(worst_dip_braking(false), 1.0) << "the accelerometer alone is tilted by 2.9°";
+  EXPECT_LT(worst_dip_braking(true), 0.5);
+}
+
+TEST(Detection, AFilterThatDisagreesForLongFollowsTheAccelerometerAgain) {
+  // Tilted 5° without the gyro seeing it, the filter coasts (it cannot tell
+  // that from braking) until the disagreement has lasted kAccelRecoverS;
+  // then it learns the pitch, and braking 10 s later is no dip again.
+  EXPECT_LT(worst_dip_braking(true, 5.0), 0.5);
+}
+
 TEST(Detection, StillPlatformGivesNoCorrelationEvidence) {
   // ρ of a still window correlates noise with noise: it must not speak.
   Bench b;

@@ -85,10 +85,10 @@ extern "C" {
  * it equals the number in the SONAME (libskewmag.so.1). */
 #define SKEWMAG_VERSION_MAJOR 1
 #define SKEWMAG_VERSION_MINOR 2
-#define SKEWMAG_VERSION_PATCH 1
+#define SKEWMAG_VERSION_PATCH 2
 #define SKEWMAG_VERSION_NUMBER \
   (SKEWMAG_VERSION_MAJOR * 10000 + SKEWMAG_VERSION_MINOR * 100 + SKEWMAG_VERSION_PATCH)
-#define SKEWMAG_VERSION_STRING "1.2.1"
+#define SKEWMAG_VERSION_STRING "1.2.2"
 
 /* The version of the library actually loaded, as SKEWMAG_VERSION_NUMBER.
  * A host may check skewmag_version() / 10000 == SKEWMAG_VERSION_MAJOR and
@@ -283,8 +283,10 @@ typedef struct skewmag_fusion_config {
   /* Dip of the mean field − reference_inclination_deg, degrees; with a gyro
    * in the sample set (and detect_gyro, gyro_aiding 1), the smaller of the
    * dips against the accelerometer's vertical and against the
-   * gyro-propagated one. Default 1.75 (2 before
-   * 1.2.1). */
+   * gyro-propagated one (which ignores the accelerometer while the platform
+   * turns faster than 10°/s and, since 1.2.2, while the accelerometer moves
+   * more than 2° away from it, as speeding up or braking does, for at most
+   * 5 s). Default 1.75 (2 before 1.2.1). */
   double dip_tolerance_deg;
   /* RMS over the sensors of their (smoothed) difference from the sensors'
    * mean field vector, µT: the residual of a uniform-field fit. Default 0.7. */

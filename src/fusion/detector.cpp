@@ -44,6 +44,20 @@ constexpr double kGyroMaxStepS = 1.0;
 // previous one (10 s, no gate) 1.32°; τ 0.5..2 s and gates 5..40°/s alike.
 constexpr double kDownTimeS = 1.0;
 constexpr double kTurnGateDps = 10.0;
+// Speeding up or braking in a straight line tilts the accelerometer's
+// vertical as a turn does (0.5 m/s²: 2.9°) with no rotation for the gyro to
+// see, so the accelerometer then disagrees with the filter's vertical by
+// more than its noise (300 µg/√Hz: 0.1° at 100 Hz). Beyond kAccelGateDeg
+// the filter coasts on the gyro; if the disagreement lasts kAccelRecoverS it
+// is the filter that is wrong (a jolt the gyro missed), and it follows the
+// accelerometer again until they agree. Only after they have agreed: after
+// a fast turn (or a restart) it follows the accelerometer until they do, as
+// its own drift through the turn is the likelier cause then. 2°: at 1° and 1.5° the filter's own
+// drift through the turntable's gated 12 s ramps already trips it
+// (magnet-pass FP 4.5 % and 1.4 %); corridor-stops FP 2.99 → 1.17 %
+// (docs/detection.md). Gentler accelerations (< 0.34 m/s²) pass the gate.
+constexpr double kAccelGateDeg = 2.0;
+constexpr double kAccelRecoverS = 5.0;
 // ψ̇ = ω·down only while the platform is not steeply tilted (cos 60°).
 constexpr double kMinDownZ = 0.5;
 // Below this horizontal field (µT) the magnetometer heading means nothing.
@@ -100,6 +114,8 @@ void Detector::gyro_restart() {
   down_[0] = down_[1] = 0.0;
   down_[2] = 1.0;
   tilt_bias_[0] = tilt_bias_[1] = tilt_bias_[2] = 0.0;
+  disagree_s_ = 0.0;
+  vertical_agreed_ = false;
   fit_s0_ = fit_s1_ = fit_s2_ = fit_se_ = fit_ste_ = 0.0;
   last_clean_t_ = 0.0;
   departure_deg_ = 0.0;
@@ -126,6 +142,7 @@ void Detector::track_vertical(const DetectorInput& in) {
     gyro_t_ = in.t;
     last_clean_t_ = in.t;
     for (int i = 0; i < 3; ++i) down_[i] = d_now[i];
+    vertical_agreed_ = true;
     gyro_rate_dps_ = (in.gyro[0] * down_[0] + in.gyro[1] * down_[1] + in.gyro[2] * down_[2]) * kRadToDeg;
     vertical_ok_ = true;
     return;
@@ -137,12 +154,26 @@ void Detector::track_vertical(const DetectorInput& in) {
   // proportional rate (time constant kDownTimeS) and an integral one that
   // learns the gyro's bias about the horizontal axes; both stop while the
   // platform turns fast (kTurnGateDps), so a turn's centripetal acceleration
-  // does not tilt it.
+  // does not tilt it, and while the accelerometer disagrees with it by more
+  // than kAccelGateDeg (a straight-line acceleration), for kAccelRecoverS.
   const double turn_dps =
       std::fabs(in.gyro[0] * down_[0] + in.gyro[1] * down_[1] + in.gyro[2] * down_[2]) * kRadToDeg;
-  const double kp = turn_dps < kTurnGateDps ? 1.0 / kDownTimeS : 0.0, ki = 0.25 * kp * kp;
   const double err[3] = {down_[1] * d_now[2] - down_[2] * d_now[1], down_[2] * d_now[0] - down_[0] * d_now[2],
                          down_[0] * d_now[1] - down_[1] * d_now[0]};  // d × a: rotates d towards a
+  const double sin_off = std::sqrt(err[0] * err[0] + err[1] * err[1] + err[2] * err[2]);
+  bool follow = turn_dps < kTurnGateDps;
+  const bool off = sin_off > std::sin(kAccelGateDeg / kRadToDeg);
+  if (!follow) {
+    vertical_agreed_ = false;  // a fast turn leaves it to the gyro alone: it may have drifted
+  } else if (!off) {
+    vertical_agreed_ = true;
+    disagree_s_ = 0.0;
+  } else if (vertical_agreed_) {  // they agreed, and now the accelerometer moves alone
+    disagree_s_ += dt;
+    follow = disagree_s_ > kAccelRecoverS;
+    if (follow) vertical_agreed_ = false;
+  }
+  const double kp = follow ? 1.0 / kDownTimeS : 0.0, ki = 0.25 * kp * kp;
   double w[3];
   for (int i = 0; i < 3; ++i) {
     tilt_bias_[i] += ki * err[i] * dt;

@@ -93,6 +93,8 @@ class Detector {
   bool vertical_ok_ = false;        // down_ is this set's vertical
   double vertical_dt_ = 0.0;        // its step, s (0: the filter (re)started)
   double tilt_bias_[3] = {0, 0, 0}; // its estimate of the gyro bias, rad/s
+  double disagree_s_ = 0.0;         // how long the accelerometer has disagreed with it
+  bool vertical_agreed_ = false;    // they agreed since the last fast turn
   double fit_s0_ = 0.0, fit_s1_ = 0.0, fit_s2_ = 0.0, fit_se_ = 0.0, fit_ste_ = 0.0;
   double last_clean_t_ = 0.0;
   double departure_deg_ = 0.0;      // smoothed e − prediction

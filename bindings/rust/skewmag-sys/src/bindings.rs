@@ -4,9 +4,9 @@
 
 pub const SKEWMAG_VERSION_MAJOR: u32 = 1;
 pub const SKEWMAG_VERSION_MINOR: u32 = 2;
-pub const SKEWMAG_VERSION_PATCH: u32 = 1;
-pub const SKEWMAG_VERSION_NUMBER: u32 = 10201;
-pub const SKEWMAG_VERSION_STRING: &[u8; 6usize] = b"1.2.1\0";
+pub const SKEWMAG_VERSION_PATCH: u32 = 2;
+pub const SKEWMAG_VERSION_NUMBER: u32 = 10202;
+pub const SKEWMAG_VERSION_STRING: &[u8; 6usize] = b"1.2.2\0";
 pub const SKEWMAG_MAX_SENSORS: u32 = 8;
 pub const SKEWMAG_WINDOW_PAPER_SHORT: u32 = 10;
 pub const SKEWMAG_WINDOW_PAPER_LONG: u32 = 50;
