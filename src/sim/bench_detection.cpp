@@ -15,7 +15,6 @@
 #include "io/geometry.hpp"
 #include "sim/scenario.hpp"
 #include "sim/scenario_calibration.hpp"
-#include "sim/sensor_model.hpp"
 #include "skewmag/calibration.h"
 
 namespace skewmag::sim {
@@ -154,9 +153,8 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
         return st;
       }
 
-      // The same models simulate() draws (same seed and streams), so their
-      // static errors are the calibration a perfect fit would find:
-      // m = G·b + b_static  ⇒  soft_iron = G⁻¹, hard_iron = b_static.
+      // exact_calibration: the static errors of the models simulate() draws,
+      // the calibration a perfect fit would find.
       Mat3 inv_gain[SKEWMAG_MAX_SENSORS];
       Vec3 bias[SKEWMAG_MAX_SENSORS];
       Mat3 mount[SKEWMAG_MAX_SENSORS];
@@ -167,14 +165,10 @@ skewmag_status run_detection_bench(const DetectionBenchOptions& o, DetectionBenc
         bias[k] = Vec3::Zero();
         if (!o.calibrate) continue;
         // The exact errors also serve the single-magnetometer baseline.
-        const Ak8963Model model(spec.mag, seed, static_cast<std::uint64_t>(k));
-        inv_gain[k] = model.gain().inverse();
-        bias[k] = model.static_bias();
-        skewmag_calibration cal;
-        skewmag_calibration_default(&cal);
+        const skewmag_calibration cal = exact_calibration(spec, seed, k);
         for (int i = 0; i < 3; ++i) {
-          cal.hard_iron_ut[i] = bias[k][i];
-          for (int j = 0; j < 3; ++j) cal.soft_iron[i * 3 + j] = inv_gain[k](i, j);
+          bias[k][i] = cal.hard_iron_ut[i];
+          for (int j = 0; j < 3; ++j) inv_gain[k](i, j) = cal.soft_iron[i * 3 + j];
         }
         if (o.fitted) continue;
         if ((st = skewmag_fusion_set_calibration(f, static_cast<uint32_t>(k), &cal)) != SKEWMAG_OK ||
