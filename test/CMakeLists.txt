@@ -80,4 +80,13 @@ if(TARGET skewmag_cli)
   add_test(NAME cli.bench_detection_corridor COMMAND skewmag_cli bench-detection --scenario corridor
     ${corridor_check} --check-detector combined+gyro --check-fp 0.02)
   set_tests_properties(cli.bench_detection_corridor PROPERTIES TIMEOUT ${corridor_timeout})
+  # The corridor with stops (straight-line acceleration, docs/detection.md):
+  # 94.9 % TP at 1.1 % FP on seeds 1..15; without the attitude filter's
+  # acceleration gate the FP is 3.0 % and this fails. Not under a sanitizer
+  # (the detector's memory use is the corridor test's there).
+  if(NOT SKEWMAG_SANITIZED)
+    add_test(NAME cli.bench_detection_stops COMMAND skewmag_cli bench-detection --scenario corridor-stops
+      --runs 15 --check-detector combined+gyro --check-tp 0.94 --check-fp 0.02)
+    set_tests_properties(cli.bench_detection_stops PROPERTIES TIMEOUT 120)
+  endif()
 endif()
