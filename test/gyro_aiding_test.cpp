@@ -43,10 +43,10 @@ struct Bench {
 
   explicit Bench(double bias, sf::Settings s = sf::Settings{}) : bias_dps(bias) { g.configure(s); }
 
-  // One step; `disturbed` sets the detector's flag with a score of `score`
-  // (default: far beyond the aiding's trust, kTrustScore), `offset_deg` is
-  // what a disturbance does to the magnetic heading.
-  skewmag_output step(bool disturbed, double offset_deg, std::uint32_t extra_status = 0, double score = 10.0) {
+  // One step; `disturbed` sets the detector's flag, `score` its score
+  // (default: 10 when flagged, far beyond the aiding's kTrustScore, else 0),
+  // `offset_deg` is what a disturbance does to the magnetic heading.
+  skewmag_output step(bool disturbed, double offset_deg, std::uint32_t extra_status = 0, double score = -1.0) {
     const double r0 = true_rate_dps(t);
     t += kDt;
     const double r1 = true_rate_dps(t);
@@ -63,7 +63,7 @@ struct Bench {
     o.struct_size = sizeof o;
     o.status = SKEWMAG_OUT_HEADING_VALID | (disturbed ? SKEWMAG_OUT_DISTURBED : 0u) | extra_status;
     o.heading_source = SKEWMAG_HEADING_FUSION;
-    o.disturbance_score = disturbed ? score : 0.0;
+    o.disturbance_score = score >= 0.0 ? score : (disturbed ? 10.0 : 0.0);
     double z = std::fmod(yaw + offset_deg + 0.5 * n(rng), 360.0);
     if (z < 0) z += 360.0;
     o.magnetic_heading_deg = o.heading_deg = z;
@@ -85,13 +85,20 @@ TEST(GyroAiding, EstimatesTheBias) {
 TEST(GyroAiding, AMildlyFlaggedHeadingStillCorrectsButAStrongOneDoesNot) {
   // Flagged at a score of 1.5 (a disturbance of about 1.5 tolerances) the
   // heading is still better than the gyro's over time: it corrects ψ. At 2.5
-  // (beyond kTrustScore) the gyro carries.
-  for (const double score : {1.5, 2.5}) {
+  // (beyond kTrustScore) the gyro carries, unless the flag is clear (a
+  // detect_threshold raised to 3): an unflagged heading is always trusted.
+  struct Case {
+    bool flagged;
+    double score;
+    int source;
+  };
+  for (const Case c : {Case{true, 1.5, SKEWMAG_HEADING_FUSION}, Case{true, 2.5, SKEWMAG_HEADING_GYRO},
+                       Case{false, 2.5, SKEWMAG_HEADING_FUSION}}) {
     Bench b(0.8);
     for (int i = 0; i < 6000; ++i) b.step(false, 0.0);
     skewmag_output o{};
-    for (int i = 0; i < 500; ++i) o = b.step(true, 0.0, 0, score);
-    EXPECT_EQ(o.heading_source, score < 2.0 ? SKEWMAG_HEADING_FUSION : SKEWMAG_HEADING_GYRO) << score;
+    for (int i = 0; i < 500; ++i) o = b.step(c.flagged, 0.0, 0, c.score);
+    EXPECT_EQ(static_cast<int>(o.heading_source), c.source) << c.flagged << " " << c.score;
     EXPECT_TRUE(o.status & SKEWMAG_OUT_GYRO_AIDED);
   }
 }

@@ -303,9 +303,9 @@ typedef struct skewmag_fusion_config {
    * that carry a rate (has_gyro). An error-state Kalman filter over the
    * heading and the bias of the rate about the vertical: the gyro propagates
    * the heading on every such set and the magnetometer heading corrects it
-   * only where the detector allows (a disturbance_score up to 2, twice the
-   * flag's default threshold, since 1.2.2; before, SKEWMAG_OUT_DISTURBED
-   * clear), or METHOD_DIPOLE's compensated heading while it is observable).
+   * only where the detector allows (SKEWMAG_OUT_DISTURBED clear or, since
+   * 1.2.2, a disturbance_score up to 2, twice the flag's default threshold),
+   * or METHOD_DIPOLE's compensated heading while it is observable).
    * heading_sigma_deg then comes from its covariance. */
   /* 1 (default): aid with the gyro when a sample set has one; 0: ignore it. */
   uint32_t gyro_aiding;

@@ -52,10 +52,11 @@ constexpr double kTurnGateDps = 10.0;
 // is the filter that is wrong (a jolt the gyro missed), and it follows the
 // accelerometer again until they agree. Only after they have agreed: after
 // a fast turn (or a restart) it follows the accelerometer until they do, as
-// its own drift through the turn is the likelier cause then. 2°: at 1° and 1.5° the filter's own
-// drift through the turntable's gated 12 s ramps already trips it
-// (magnet-pass FP 4.5 % and 1.4 %); corridor-stops FP 2.99 → 1.17 %
-// (docs/detection.md). Gentler accelerations (< 0.34 m/s²) pass the gate.
+// its own drift through the turn is the likelier cause then. 2°: at 1° and
+// 1.5° the filter's own drift through the turntable's gated 12 s ramps
+// already trips it (magnet-pass FP 4.5 % and 1.4 %); corridor-stops FP
+// 2.99 → 1.14 % (docs/detection.md). Gentler accelerations (< 0.34 m/s²)
+// pass the gate.
 constexpr double kAccelGateDeg = 2.0;
 constexpr double kAccelRecoverS = 5.0;
 // ψ̇ = ω·down only while the platform is not steeply tilted (cos 60°).

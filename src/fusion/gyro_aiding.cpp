@@ -117,8 +117,8 @@ void GyroAiding::update(const skewmag_sample_set& in, skewmag_output& o, double 
     const double sd = (st & SKEWMAG_OUT_DISTURBED) ? std::fmax(sigma_in, kDipoleSigmaFloorDeg) : sigma_in;
     if (sd > 1.0) r = r_mag_ * sd * sd;
   } else if (o.heading_source == SKEWMAG_HEADING_FUSION) {
-    // Not the flag: see kTrustScore.
-    clean = o.disturbance_score <= kTrustScore;
+    // Unflagged, or flagged but mildly: see kTrustScore.
+    clean = !(st & SKEWMAG_OUT_DISTURBED) || o.disturbance_score <= kTrustScore;
   }
   // The clean streak, over the time between sample sets (a gap restarts it).
   const double step = seen_ ? in.t - t_seen_ : 0.0;

@@ -3,8 +3,8 @@
 // gyro's z bias when level) and the disturbance d of the magnetic heading z
 // the earlier stages offer: z = ψ + d + v. The gyro propagates ψ on every
 // sample set that carries one; how much z may correct it is d's model:
-//   - trusted (the configured method's heading with a disturbance score up to
-//     kTrustScore, or METHOD_DIPOLE's compensated heading without
+//   - trusted (the configured method's heading unflagged or with a
+//     disturbance score up to kTrustScore, or METHOD_DIPOLE's compensated heading without
 //     SKEWMAG_OUT_UNOBSERVABLE, valid for kSettleS without a break): d is
 //     held near zero (kTrustedSigmaDeg), z corrects ψ and b. The tracker's
 //     heading through a disturbance counts at least kDipoleSigmaFloorDeg and
@@ -61,8 +61,9 @@ class GyroAiding {
   // onset of a disturbance and is thin while its windows fill, and one
   // wrongly taken stretch teaches the filter a wrong bias.
   static constexpr double kSettleS = 1.0;
-  // The configured method's heading counts as clean up to this disturbance
-  // score, twice the flag's default threshold: the flag answers "is there
+  // The configured method's heading counts as clean while unflagged and, if
+  // flagged, up to this disturbance score, twice the flag's default
+  // threshold (a raised detect_threshold raises it with it): the flag answers "is there
   // more than the Earth's field" (docs/detection.md), this "is the heading
   // still better than the gyro's", and a mild disturbance's few degrees
   // correct ψ better than they are absorbed as d. Measured (bench-accuracy

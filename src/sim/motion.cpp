@@ -111,7 +111,7 @@ Vec3 CorridorDrive::point(int segment, double d) const {
   auto weave = [&](double x) {
     return p.weave_amplitude_m * 0.5 * (1.0 - std::cos(2.0 * kPi * x / p.weave_wavelength_m));
   };
-  const double r = p.lane_offset_m, turn = d / (kPi * r) * kPi;
+  const double r = p.lane_offset_m, turn = d / r;  // arc length → angle
   double x, y;
   switch (segment) {
     case 0:  // out, on the left lane (y = −r), heading along +x

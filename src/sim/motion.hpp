@@ -67,7 +67,7 @@ struct CorridorPath {
   double weave_wavelength_m = 8.0;
   double speed_m_s = 0.5;           // along the axis on the legs, along the arc in the U-turns
   double height_m = 0.30;
-  double stop_accel_m_s2 = 0.0;     // 0: constant speed, no stops
+  double stop_accel_m_s2 = 0.0;     // 0: constant speed; else ≥ speed²/(π·lane_offset): the U-turn reaches speed
   double stop_dwell_s = 0.0;
 };
 
